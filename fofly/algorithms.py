@@ -1,0 +1,51 @@
+"""The optimiser registry: entry-point group ``fofly.algorithms``.
+
+>>> import fofly
+>>> sorted(fofly.algorithms.available())[:3]
+['ae-lgms-foa', 'foa', 'hmfoa']
+>>> algo = fofly.algorithms.make("hmfoa", fofly.make("Sphere", dim=5), max_iter=10, seed=0)
+
+A third-party package adds an optimiser by declaring, in its own ``pyproject.toml``::
+
+    [project.entry-points."fofly.algorithms"]
+    my-algo = "my_package.module:MyAlgorithm"
+
+where ``MyAlgorithm`` subclasses :class:`fofly.algos.Algorithm`.  In a script,
+``fofly.algorithms.register("my-algo", MyAlgorithm)`` does the same for this process.
+Set ``FOFLY_DISABLE_PLUGIN_AUTOLOAD=1`` to ignore third-party entry points.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from .registry import PluginInfo, Registry
+
+__all__ = ["REGISTRY", "available", "get", "make", "register", "unregister"]
+
+REGISTRY = Registry("fofly.algorithms", "algorithm")
+
+
+def available() -> dict[str, PluginInfo]:
+    """Every algorithm name with its distribution and status; imports no plugin."""
+    return REGISTRY.available()
+
+
+def get(name: str) -> type:
+    """The algorithm class registered under ``name`` (imported on first use)."""
+    return REGISTRY.load(name)
+
+
+def make(name: str, problem: Any = None, **kwargs: Any) -> Any:
+    """Build algorithm ``name`` on ``problem`` (an env, or pass ``bounds=``) with ``kwargs``."""
+    return get(name)(problem, **kwargs)
+
+
+def register(name: str, cls: type, *, replace: bool = False) -> None:
+    """Register ``cls`` under ``name`` for this process (no packaging needed)."""
+    REGISTRY.register(name, cls, replace=replace)
+
+
+def unregister(name: str) -> None:
+    """Remove an in-process registration."""
+    REGISTRY.unregister(name)

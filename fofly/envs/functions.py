@@ -1,0 +1,267 @@
+"""The 8 benchmark functions of the HMFOA paper's Table 2, plus shifted/rotated forms.
+
+Each function is written once against the array-API namespace ``xp`` (numpy itself, or
+``array_api_compat.torch``), so numpy and torch inputs run the same expression; torch
+stays on its device.  Search spaces and optima are Table 2's; any ``dim >= 2`` works
+(default 30, the paper's D).
+
+Notes on the printed formulas (Table 2 of the paper, see ``docs`` in the README):
+
+* f4 is Schwefel 2.22, ``sum|x_i| + prod|x_i|``: the absolute-value bars were lost in print.
+* f8 is the expanded Schaffer F6 over the cyclic pairs (x1,x2), ..., (xD,x1) with
+  ``g(x, y) = 0.5 + (sin^2(sqrt(x^2+y^2)) - 0.5) / (1 + 0.001 (x^2+y^2))^2``; the paper prints
+  the square over the whole fraction, for which the value at the origin is not 0.
+
+The shifted form ``f(R (x - o))`` (``Shifted<Name>-v0``) moves the optimum off the origin so
+that an optimiser's bias towards 0 shows (spec/algorithms.md §10): ``o_j ~ U(0.2 L_j,
+0.2 U_j)`` drawn from ``shift_seed`` and stored on the env as ``shift``; ``rotate=True``
+adds a random rotation ``R`` (Haar-distributed, from the same seed) stored as ``rotation``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .base import Problem, is_torch
+
+__all__ = [
+    "FUNCTIONS",
+    "Ackley",
+    "BenchmarkFunction",
+    "Griewank",
+    "Rastrigin",
+    "Rosenbrock",
+    "Schaffer",
+    "Schwefel12",
+    "Schwefel222",
+    "ShiftedFunction",
+    "Sphere",
+]
+
+
+def _namespace(X: Any) -> Any:
+    if is_torch(X):
+        from array_api_compat import torch as xp_torch
+
+        return xp_torch
+    return np
+
+
+# -- the formulas (X: float64, shape (..., D)) -----------------------------------------------
+def _sphere(X, xp):
+    return xp.sum(X * X, axis=-1)
+
+
+def _rosenbrock(X, xp):
+    a, b = X[..., :-1], X[..., 1:]
+    return xp.sum(100.0 * (b - a * a) ** 2 + (1.0 - a) ** 2, axis=-1)
+
+
+def _schwefel12(X, xp):
+    c = xp.cumulative_sum(X, axis=-1)
+    return xp.sum(c * c, axis=-1)
+
+
+def _schwefel222(X, xp):
+    A = xp.abs(X)
+    return xp.sum(A, axis=-1) + xp.prod(A, axis=-1)
+
+
+def _griewank(X, xp):
+    d = X.shape[-1]
+    i = xp.arange(1, d + 1, dtype=xp.float64, **_device_kw(X))
+    return xp.sum(X * X, axis=-1) / 4000.0 - xp.prod(xp.cos(X / xp.sqrt(i)), axis=-1) + 1.0
+
+
+def _rastrigin(X, xp):
+    return xp.sum(X * X - 10.0 * xp.cos(2.0 * math.pi * X) + 10.0, axis=-1)
+
+
+def _ackley(X, xp):
+    d = X.shape[-1]
+    a = -20.0 * xp.exp(-0.2 * xp.sqrt(xp.sum(X * X, axis=-1) / d))
+    b = xp.exp(xp.sum(xp.cos(2.0 * math.pi * X), axis=-1) / d)
+    return a - b + 20.0 + math.e
+
+
+def _schaffer(X, xp):
+    Y = xp.roll(X, -1, axis=-1)
+    r2 = X * X + Y * Y
+    s = xp.sin(xp.sqrt(r2))
+    return xp.sum(0.5 + (s * s - 0.5) / (1.0 + 0.001 * r2) ** 2, axis=-1)
+
+
+def _device_kw(X: Any) -> dict[str, Any]:
+    return {"device": X.device} if is_torch(X) else {}
+
+
+@dataclass(frozen=True)
+class _Spec:
+    key: str  # f1..f8 in the paper
+    name: str
+    formula: Callable[[Any, Any], Any]
+    bound: float  # search space [-bound, bound]^D
+    argmin: float  # every coordinate of the minimiser
+
+
+FUNCTIONS: dict[str, _Spec] = {
+    s.name: s
+    for s in (
+        _Spec("f1", "Sphere", _sphere, 100.0, 0.0),
+        _Spec("f2", "Rosenbrock", _rosenbrock, 30.0, 1.0),
+        _Spec("f3", "Schwefel12", _schwefel12, 100.0, 0.0),
+        _Spec("f4", "Schwefel222", _schwefel222, 10.0, 0.0),
+        _Spec("f5", "Griewank", _griewank, 600.0, 0.0),
+        _Spec("f6", "Rastrigin", _rastrigin, 5.12, 0.0),
+        _Spec("f7", "Ackley", _ackley, 100.0, 0.0),
+        _Spec("f8", "Schaffer", _schaffer, 100.0, 0.0),
+    )
+}
+"""Table 2 of the paper, by env name: paper key, formula, search space, minimiser."""
+
+
+def _check_dim(dim: Any) -> int:
+    if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)):
+        raise TypeError(f"dim must be an integer >= 2, got {dim!r}")
+    if dim < 2:
+        raise ValueError(f"dim must be >= 2, got {dim}")
+    return int(dim)
+
+
+class BenchmarkFunction(Problem):
+    """One of Table 2's functions on its search space ``[-b, b]^dim``; optimum 0."""
+
+    definition: _Spec
+
+    def __init__(self, dim: int = 30) -> None:
+        dim = _check_dim(dim)
+        b = self.definition.bound
+        super().__init__(np.full(dim, -b), np.full(dim, b), optimum=0.0, name=self.definition.name)
+
+    @property
+    def paper_key(self) -> str:
+        """The function's label in the paper (``"f1"`` ... ``"f8"``)."""
+        return self.definition.key
+
+    @property
+    def x_opt(self) -> np.ndarray:
+        """The minimiser (``optimum == evaluate(x_opt)``)."""
+        return np.full(self.dim, self.definition.argmin)
+
+    def _fitness(self, X: Any) -> Any:
+        return self.definition.formula(X, _namespace(X))
+
+
+def _function_class(spec: _Spec, doc: str) -> type[BenchmarkFunction]:
+    return type(spec.name, (BenchmarkFunction,), {"definition": spec, "__doc__": doc,
+                                                 "__module__": __name__})
+
+
+Sphere = _function_class(FUNCTIONS["Sphere"], "f1: sum x_i^2 on [-100, 100]^D.")
+Rosenbrock = _function_class(
+    FUNCTIONS["Rosenbrock"],
+    "f2: sum 100 (x_{i+1} - x_i^2)^2 + (1 - x_i)^2 on [-30, 30]^D; minimiser (1, ..., 1).",
+)
+Schwefel12 = _function_class(
+    FUNCTIONS["Schwefel12"], "f3 (Schwefel 1.2): sum_i (sum_{k<=i} x_k)^2 on [-100, 100]^D."
+)
+Schwefel222 = _function_class(
+    FUNCTIONS["Schwefel222"], "f4 (Schwefel 2.22): sum |x_i| + prod |x_i| on [-10, 10]^D."
+)
+Griewank = _function_class(
+    FUNCTIONS["Griewank"],
+    "f5: sum x_i^2 / 4000 - prod cos(x_i / sqrt(i)) + 1 on [-600, 600]^D.",
+)
+Rastrigin = _function_class(
+    FUNCTIONS["Rastrigin"], "f6: sum x_i^2 - 10 cos(2 pi x_i) + 10 on [-5.12, 5.12]^D."
+)
+Ackley = _function_class(
+    FUNCTIONS["Ackley"],
+    "f7: -20 exp(-0.2 sqrt(mean x^2)) - exp(mean cos(2 pi x)) + 20 + e on [-100, 100]^D.",
+)
+Schaffer = _function_class(
+    FUNCTIONS["Schaffer"],
+    "f8: expanded Schaffer F6 over cyclic pairs on [-100, 100]^D (denominator squared).",
+)
+
+
+class ShiftedFunction(BenchmarkFunction):
+    """``f(R (x - o))`` for one of Table 2's functions, on the same box; optimum 0.
+
+    ``o_j ~ U(0.2 L_j, 0.2 U_j)`` from ``shift_seed`` unless ``shift`` is given;
+    ``rotate=True`` draws a Haar-random rotation ``R`` from the same seed.
+    """
+
+    def __init__(
+        self,
+        function: str,
+        dim: int = 30,
+        *,
+        shift_seed: int = 0,
+        shift: Any = None,
+        rotate: bool = False,
+    ) -> None:
+        if function not in FUNCTIONS:
+            raise ValueError(f"unknown function {function!r}; known: {', '.join(FUNCTIONS)}")
+        self.definition = FUNCTIONS[function]
+        super().__init__(dim)
+        self.name = f"Shifted{'Rotated' if rotate else ''}{function}"
+        rng = np.random.default_rng(np.random.SeedSequence(shift_seed))
+        if shift is None:
+            o = rng.uniform(0.2 * self.lower, 0.2 * self.upper)
+        else:
+            o = np.array(shift, dtype=np.float64)
+            if o.shape != (self.dim,) or not np.all(np.isfinite(o)):
+                raise ValueError(f"shift must be a finite array of shape ({self.dim},)")
+        R = None
+        if rotate:
+            from scipy.stats import special_ortho_group
+
+            R = special_ortho_group.rvs(self.dim, random_state=rng)
+        o.flags.writeable = False
+        self.shift = o
+        self.rotation = R
+        self._torch_cache: dict[Any, tuple[Any, Any]] = {}
+
+    @property
+    def x_opt(self) -> np.ndarray:
+        z = np.full(self.dim, self.definition.argmin)
+        return self.shift + (z if self.rotation is None else self.rotation.T @ z)
+
+    def _fitness(self, X: Any) -> Any:
+        xp = _namespace(X)
+        o, R = self.shift, self.rotation
+        if is_torch(X):
+            if X.device not in self._torch_cache:
+                import torch
+
+                as_t = lambda a: None if a is None else torch.tensor(  # noqa: E731
+                    a, dtype=torch.float64, device=X.device
+                )
+                self._torch_cache[X.device] = (as_t(o), as_t(R))
+            o, R = self._torch_cache[X.device]
+        Z = X - o
+        if R is not None:
+            Z = xp.matmul(Z, R.T if not is_torch(R) else R.mT)
+        return self.definition.formula(Z, xp)
+
+
+def _shifted_creator(function: str) -> Callable[..., ShiftedFunction]:
+    def create(
+        dim: int = 30, shift_seed: int = 0, shift: Any = None, rotate: bool = False
+    ) -> ShiftedFunction:
+        return ShiftedFunction(function, dim, shift_seed=shift_seed, shift=shift, rotate=rotate)
+
+    create.__name__ = create.__qualname__ = f"Shifted{function}"
+    create.__doc__ = f"Env creator for ``fofly/Shifted{function}-v0``."
+    return create
+
+
+for _name in FUNCTIONS:
+    globals()[f"Shifted{_name}"] = _shifted_creator(_name)
+del _name
