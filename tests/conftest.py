@@ -1,0 +1,64 @@
+"""Shared fixtures."""
+
+from __future__ import annotations
+
+import sys
+import tomllib
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+PLUGIN = ROOT / "examples" / "plugin"
+
+
+def _refresh_registries() -> None:
+    import fofly
+
+    fofly.algorithms.REGISTRY.refresh()
+    try:
+        from fofly.robots import REGISTRY
+    except ImportError:
+        return
+    REGISTRY.refresh()
+
+
+def install_metadata(site: Path, name: str, version: str, entry_points: dict) -> None:
+    """Write a minimal ``*.dist-info`` (METADATA + entry_points.txt) into ``site``."""
+    info = site / f"{name.replace('-', '_')}-{version}.dist-info"
+    info.mkdir(parents=True)
+    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: {version}\n")
+    lines = []
+    for group, eps in entry_points.items():
+        lines.append(f"[{group}]")
+        lines += [f"{k} = {v}" for k, v in eps.items()]
+        lines.append("")
+    (info / "entry_points.txt").write_text("\n".join(lines))
+
+
+@pytest.fixture
+def fake_site(tmp_path, monkeypatch):
+    """A directory on sys.path into which tests write distributions' metadata."""
+    site = tmp_path / "site"
+    site.mkdir()
+    monkeypatch.syspath_prepend(str(site))
+    _refresh_registries()
+    yield site
+    monkeypatch.undo()
+    _refresh_registries()
+
+
+@pytest.fixture
+def example_plugin(fake_site, monkeypatch):
+    """The example plugin package (examples/plugin) as if pip-installed.
+
+    Its metadata is generated from its own pyproject.toml, so the entry points tested are
+    the ones the package declares.
+    """
+    project = tomllib.loads((PLUGIN / "pyproject.toml").read_text())["project"]
+    install_metadata(fake_site, project["name"], project["version"], project["entry-points"])
+    monkeypatch.syspath_prepend(str(PLUGIN / "src"))
+    _refresh_registries()
+    yield project
+    for mod in [m for m in sys.modules if m.startswith("fofly_example_plugin")]:
+        del sys.modules[mod]
