@@ -12,12 +12,11 @@ Rule (documented in the README):
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Union
 
 import numpy as np
 
-SeedLike = Union[None, int, np.integer, np.random.SeedSequence, np.random.Generator]
-Seed = Union[SeedLike, Sequence[SeedLike], np.ndarray]
+SeedLike = None | int | np.integer | np.random.SeedSequence | np.random.Generator
+Seed = SeedLike | Sequence[SeedLike] | np.ndarray
 
 __all__ = ["Seed", "SeedLike", "run_generators"]
 

@@ -99,7 +99,8 @@ class Algorithm:
         self.lower, self.upper = resolve_bounds(problem, bounds)
         self.dim = self.lower.shape[0]
         self.pop_size = _positive_int(
-            "pop_size", self.default_pop_size if pop_size is None else pop_size,
+            "pop_size",
+            self.default_pop_size if pop_size is None else pop_size,
             self.min_pop_size,
         )
         self.max_iter = _positive_int("max_iter", max_iter)
@@ -166,11 +167,13 @@ class Algorithm:
         if self.runs is None:
             X, F = X[None], F[None]
         if X.shape != P.shape:
-            raise ValueError(f"X must have the asked shape {self._shape(P.shape)}, got "
-                             f"{self._shape(X.shape)}")
+            raise ValueError(
+                f"X must have the asked shape {self._shape(P.shape)}, got {self._shape(X.shape)}"
+            )
         if F.shape != P.shape[:2]:
-            raise ValueError(f"F must have shape {self._shape(P.shape[:2])}, got "
-                             f"{self._shape(F.shape)}")
+            raise ValueError(
+                f"F must have shape {self._shape(P.shape[:2])}, got {self._shape(F.shape)}"
+            )
         if not np.array_equal(X, P):
             raise ValueError("X differs from the candidates returned by the last ask()")
         if np.isnan(F).any():
@@ -189,9 +192,7 @@ class Algorithm:
 
     # -- results -----------------------------------------------------------------------------
     def _squeeze(self, a: np.ndarray) -> Any:
-        return a.copy() if self.runs is not None else (
-            float(a[0]) if a.ndim == 1 else a[0].copy()
-        )
+        return a.copy() if self.runs is not None else (float(a[0]) if a.ndim == 1 else a[0].copy())
 
     @property
     def best_x(self) -> np.ndarray:

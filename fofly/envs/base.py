@@ -145,8 +145,7 @@ class Problem(gym.Env):
             X = np.asarray(X)
             if X.dtype.kind not in "fiu":
                 raise ValueError(
-                    f"X must be a real numeric array, got dtype {X.dtype} "
-                    f"(kind {X.dtype.kind!r})"
+                    f"X must be a real numeric array, got dtype {X.dtype} (kind {X.dtype.kind!r})"
                 )
             X = X.astype(np.float64, copy=False)
             lo, up = self._lower, self._upper
@@ -271,8 +270,9 @@ class ProblemVectorEnv(VectorEnv):
         if not hasattr(self, "_nfev"):
             self._nfev = np.zeros(self.num_envs, dtype=np.int64)
             self._best_f = np.full(self.num_envs, np.inf)
-            self._best_x = np.tile((self.problem.lower + self.problem.upper) / 2.0,
-                                   (self.num_envs, 1))
+            self._best_x = np.tile(
+                (self.problem.lower + self.problem.upper) / 2.0, (self.num_envs, 1)
+            )
         self._nfev[mask] = 0
         self._best_f[mask] = np.inf
         self._best_x[mask] = (self.problem.lower + self.problem.upper) / 2.0

@@ -158,8 +158,11 @@ class BenchmarkFunction(Problem):
 
 
 def _function_class(spec: _Spec, doc: str) -> type[BenchmarkFunction]:
-    return type(spec.name, (BenchmarkFunction,), {"definition": spec, "__doc__": doc,
-                                                 "__module__": __name__})
+    return type(
+        spec.name,
+        (BenchmarkFunction,),
+        {"definition": spec, "__doc__": doc, "__module__": __name__},
+    )
 
 
 Sphere = _function_class(FUNCTIONS["Sphere"], "f1: sum x_i^2 on [-100, 100]^D.")
@@ -240,9 +243,9 @@ class ShiftedFunction(BenchmarkFunction):
             if X.device not in self._torch_cache:
                 import torch
 
-                as_t = lambda a: None if a is None else torch.tensor(  # noqa: E731
-                    a, dtype=torch.float64, device=X.device
-                )
+                def as_t(a: Any) -> Any:
+                    return None if a is None else torch.tensor(a, device=X.device)
+
                 self._torch_cache[X.device] = (as_t(o), as_t(R))
             o, R = self._torch_cache[X.device]
         Z = X - o
