@@ -73,7 +73,7 @@ class Problem(gym.Env):
             j = int(np.argmax(lower >= upper))
             raise ValueError(
                 f"lower must be < upper in every dimension; dimension {j} has "
-                f"lower={lower[j]!r} >= upper={upper[j]!r}"
+                f"lower={float(lower[j])!r} >= upper={float(upper[j])!r}"
             )
         lower.flags.writeable = False
         upper.flags.writeable = False
@@ -175,13 +175,13 @@ class Problem(gym.Env):
         bad = ~np.isfinite(Xn)
         if bad.any():
             idx = tuple(int(i) for i in np.argwhere(bad)[0])
-            raise ValueError(f"X must be finite; X{list(idx)} = {Xn[idx]!r}")
+            raise ValueError(f"X must be finite; X{list(idx)} = {float(Xn[idx])!r}")
         out = (Xn < self._lower) | (Xn > self._upper)
         idx = tuple(int(i) for i in np.argwhere(out)[0])
         j = idx[-1]
         raise ValueError(
-            f"candidate outside the box: X{list(idx)} = {Xn[idx]!r} is not in "
-            f"[{self._lower[j]!r}, {self._upper[j]!r}] (dimension {j})"
+            f"candidate outside the box: X{list(idx)} = {float(Xn[idx])!r} is not in "
+            f"[{float(self._lower[j])!r}, {float(self._upper[j])!r}] (dimension {j})"
         )
 
     # -- book-keeping --------------------------------------------------------------------

@@ -1,0 +1,213 @@
+"""The problem base class: Gymnasium face, vector env, counters, registration, bad input."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from gymnasium.utils.env_checker import check_env
+
+import fofly
+from fofly.envs import Problem, problem_ids
+
+
+@pytest.mark.parametrize("env_id", list(problem_ids()))
+def test_check_env_passes_for_every_registered_id(env_id):
+    env = gym.make(env_id)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
+def test_make_without_import_through_the_module_prefix():
+    code = (
+        "import sys, gymnasium as gym\n"
+        "assert 'fofly' not in sys.modules\n"
+        "env = gym.make('fofly:fofly/Sphere-v0', dim=4)\n"
+        "assert 'fofly' in sys.modules\n"
+        "print(env.unwrapped.evaluate([1.0, 2.0, 3.0, 4.0]))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert float(out.stdout) == 30.0
+
+
+def test_step_reward_info_and_reset_clears_counters():
+    env = gym.make("fofly/Sphere-v0", dim=3)
+    obs, info = env.reset(seed=0)
+    np.testing.assert_array_equal(obs, np.zeros(3))  # the box centre before any evaluation
+    assert info["nfev"] == 0 and info["best_fitness"] == np.inf
+    obs, reward, terminated, truncated, info = env.step(np.array([1.0, 2.0, 2.0]))
+    assert reward == -9.0 and info["fitness"] == 9.0
+    assert not terminated and not truncated
+    obs, reward, *_, info = env.step(np.array([10.0, 0.0, 0.0]))
+    assert reward == -100.0
+    assert info["best_fitness"] == 9.0 and info["nfev"] == 2
+    np.testing.assert_array_equal(info["best_x"], [1.0, 2.0, 2.0])
+    np.testing.assert_array_equal(obs, [1.0, 2.0, 2.0])  # observation = best-so-far x
+    p = env.unwrapped
+    p.evaluate(np.zeros((4, 5, 3)))
+    assert p.nfev == 22 and p.best_fitness == 0.0
+    env.reset()
+    assert p.nfev == 0 and p.best_fitness == np.inf and p.best_x is None
+
+
+def test_action_space_is_the_box_in_float64():
+    p = fofly.make("Griewank", dim=5)
+    assert p.action_space.dtype == np.float64 and p.action_space.shape == (5,)
+    np.testing.assert_array_equal(p.action_space.low, -600.0)
+    np.testing.assert_array_equal(p.action_space.high, 600.0)
+    with pytest.raises(ValueError):  # read-only bounds: nothing can change the box silently
+        p.lower[0] = 0.0
+
+
+def test_best_so_far_tracks_batches_and_torch():
+    p = fofly.make("Sphere", dim=2)
+    X = np.array([[[3.0, 4.0], [1.0, 1.0]], [[0.5, 0.0], [2.0, 2.0]]])
+    p.evaluate(X)
+    assert p.best_fitness == 0.25
+    np.testing.assert_array_equal(p.best_x, [0.5, 0.0])
+    p.evaluate(torch.tensor([[0.1, 0.0]]))
+    assert p.best_fitness == pytest.approx(0.01)
+    assert isinstance(p.best_x, np.ndarray)
+
+
+class TestVectorEnv:
+    def test_make_vec_evaluates_all_actions_in_one_call(self, monkeypatch):
+        venv = gym.make_vec(
+            "fofly/Rastrigin-v0", num_envs=6, dim=4, vectorization_mode="vector_entry_point"
+        )
+        problem = venv.problem
+        calls = []
+        orig = problem.evaluate
+        monkeypatch.setattr(problem, "evaluate", lambda X: calls.append(X.shape) or orig(X))
+        obs, info = venv.reset(seed=1)
+        assert obs.shape == (6, 4)
+        actions = venv.action_space.sample()
+        obs, rewards, term, trunc, info = venv.step(actions)
+        assert calls == [(6, 4)]
+        expected = np.array([fofly.make("Rastrigin", dim=4).evaluate(a) for a in actions])
+        np.testing.assert_array_equal(-rewards, expected)
+        np.testing.assert_array_equal(info["fitness"], expected)
+        np.testing.assert_array_equal(info["nfev"], np.ones(6))
+        assert term.shape == trunc.shape == (6,) and not term.any() and not trunc.any()
+
+    def test_per_env_best_so_far(self):
+        venv = gym.make_vec(
+            "fofly/Sphere-v0", num_envs=2, dim=2, vectorization_mode="vector_entry_point"
+        )
+        venv.reset(seed=0)
+        venv.step(np.array([[1.0, 0.0], [5.0, 0.0]]))
+        obs, _, _, _, info = venv.step(np.array([[2.0, 0.0], [3.0, 0.0]]))
+        np.testing.assert_array_equal(info["best_fitness"], [1.0, 9.0])
+        np.testing.assert_array_equal(obs, [[1.0, 0.0], [3.0, 0.0]])
+        obs, info = venv.reset()
+        np.testing.assert_array_equal(info["best_fitness"], [np.inf, np.inf])
+
+    def test_bad_actions_and_num_envs(self):
+        venv = gym.make_vec(
+            "fofly/Sphere-v0", num_envs=3, dim=2, vectorization_mode="vector_entry_point"
+        )
+        venv.reset()
+        with pytest.raises(ValueError, match=r"actions must have shape \(3, 2\)"):
+            venv.step(np.zeros((2, 2)))
+        with pytest.raises(ValueError, match="num_envs"):
+            gym.make_vec("fofly/Sphere-v0", num_envs=0, vectorization_mode="vector_entry_point")
+
+
+class TestBadInput:
+    @pytest.fixture
+    def p(self):
+        return fofly.make("Sphere", dim=3)
+
+    def test_wrong_last_axis(self, p):
+        with pytest.raises(ValueError, match=r"shape \(\.\.\., 3\).*got shape \(4, 2\)"):
+            p.evaluate(np.zeros((4, 2)))
+        with pytest.raises(ValueError, match=r"got shape \(\)"):
+            p.evaluate(1.0)
+        with pytest.raises(ValueError, match=r"got shape \(2, 4\)"):
+            p.evaluate(torch.zeros(2, 4))
+
+    @pytest.mark.parametrize(
+        "X",
+        [
+            np.array(["a", "b", "c"]),
+            np.array([1 + 1j, 0, 0]),
+            np.array([True, False, True]),
+            np.array([None, 1.0, 2.0], dtype=object),
+        ],
+        ids=["str", "complex", "bool", "object"],
+    )
+    def test_non_numeric(self, p, X):
+        with pytest.raises(ValueError, match="real numeric"):
+            p.evaluate(X)
+
+    def test_non_numeric_torch(self, p):
+        with pytest.raises(ValueError, match="real numeric"):
+            p.evaluate(torch.tensor([True, False, True]))
+        with pytest.raises(ValueError, match="real numeric"):
+            p.evaluate(torch.zeros(3, dtype=torch.complex128))
+
+    @pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+    def test_non_finite(self, p, bad):
+        X = np.zeros((2, 3))
+        X[1, 2] = bad
+        with pytest.raises(ValueError, match=r"finite; X\[1, 2\]"):
+            p.evaluate(X)
+        with pytest.raises(ValueError, match=r"finite; X\[1, 2\]"):
+            p.evaluate(torch.from_numpy(X))
+
+    def test_outside_the_box_is_refused_not_clipped(self, p):
+        X = np.zeros((2, 3))
+        X[0, 1] = 100.5
+        with pytest.raises(ValueError, match=r"X\[0, 1\] = 100\.5 is not in \[-100\.0, 100\.0\]"):
+            p.evaluate(X)
+        with pytest.raises(ValueError, match="outside the box"):
+            p.evaluate(torch.tensor([0.0, 0.0, -101.0]))
+        assert p.nfev == 0  # nothing counted for a refused batch
+        assert p.evaluate(np.array([100.0, -100.0, 0.0])) == 20000.0  # the bounds are inside
+
+    def test_step_with_a_batch_is_refused(self, p):
+        p.reset()
+        with pytest.raises(ValueError, match=r"action must have shape \(3,\)"):
+            p.step(np.zeros((2, 3)))
+
+    @pytest.mark.parametrize("dim", [1, 0, -3])
+    def test_dim_below_two(self, dim):
+        with pytest.raises(ValueError, match=f"dim must be >= 2, got {dim}"):
+            fofly.make("Sphere", dim=dim)
+        with pytest.raises(ValueError, match="dim must be >= 2"):
+            gym.make("fofly/ShiftedAckley-v0", dim=dim)
+
+    @pytest.mark.parametrize("dim", [2.5, "30", True])
+    def test_dim_not_an_integer(self, dim):
+        with pytest.raises(TypeError, match="dim must be an integer"):
+            fofly.make("Sphere", dim=dim)
+
+    def test_unknown_make_kwargs(self):
+        with pytest.raises(
+            TypeError,
+            match=r"fofly/Sphere-v0 got unknown keyword argument\(s\) "
+            r"\['dimension'\]; accepted: dim",
+        ):
+            gym.make("fofly/Sphere-v0", dimension=3)
+        with pytest.raises(TypeError, match="accepted: dim, shift_seed, shift, rotate"):
+            gym.make("fofly/ShiftedSphere-v0", rotation=True)
+
+    def test_unknown_problem(self):
+        with pytest.raises(ValueError, match=r"unknown problem 'Spher'; known: .*Sphere"):
+            fofly.make("Spher")
+
+    def test_reset_options_refused_by_functions(self, p):
+        with pytest.raises(ValueError, match="takes no reset options"):
+            p.reset(options={"target": 1})
+
+    def test_bad_bounds(self):
+        with pytest.raises(ValueError, match=r"lower must be < upper.*dimension 1"):
+            Problem([0.0, 1.0], [1.0, 1.0])
+        with pytest.raises(ValueError, match="finite"):
+            Problem([0.0, -np.inf], [1.0, 1.0])
+        with pytest.raises(ValueError, match="equal length"):
+            Problem([0.0], [1.0, 2.0])
