@@ -1,0 +1,73 @@
+"""Seeds -> one Generator per run (fofly._seeding)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fofly._seeding import run_generators
+
+
+def _draws(gens):
+    return [g.random(3) for g in gens]
+
+
+def test_scalar_seed_is_split_with_spawn():
+    got = _draws(run_generators(5, 3))
+    want = _draws([np.random.default_rng(c) for c in np.random.SeedSequence(5).spawn(3)])
+    np.testing.assert_array_equal(got, want)
+    assert not np.array_equal(got[0], got[1])
+
+
+def test_runs_none_is_one_spawned_run():
+    np.testing.assert_array_equal(_draws(run_generators(5, None)), _draws(run_generators(5, 1)))
+
+
+def test_list_gives_one_seed_per_run_used_directly():
+    np.testing.assert_array_equal(
+        _draws(run_generators([3, 4], 2)),
+        [*_draws(run_generators([3], 1)), *_draws(run_generators([4], 1))],
+    )
+    np.testing.assert_array_equal(
+        _draws(run_generators([3], 1))[0], np.random.default_rng(3).random(3)
+    )
+    ss = np.random.SeedSequence(9).spawn(2)
+    np.testing.assert_array_equal(
+        _draws(run_generators(ss, 2)), _draws([np.random.default_rng(s) for s in ss])
+    )
+
+
+def test_generator_is_used_for_one_run_and_spawned_for_many():
+    g = np.random.default_rng(1)
+    assert run_generators(g, None)[0] is g
+    gens = run_generators(np.random.default_rng(1), 2)
+    assert len(gens) == 2 and not np.array_equal(*_draws(gens))
+
+
+def test_same_seed_same_numbers_and_no_global_state():
+    # the legacy global RNG must neither influence nor be touched by fofly's streams
+    before = np.random.get_state()[1].copy()  # noqa: NPY002
+    a = _draws(run_generators(11, 2))
+    np.random.random(5)  # noqa: NPY002  (move the global stream)
+    b = _draws(run_generators(11, 2))
+    np.testing.assert_array_equal(a, b)
+    np.random.set_state(("MT19937", before, 0, 0, 0.0))  # noqa: NPY002
+    _draws(run_generators(11, 2))
+    np.testing.assert_array_equal(np.random.get_state()[1], before)  # noqa: NPY002
+
+
+@pytest.mark.parametrize(
+    ("seed", "runs", "exc", "msg"),
+    [
+        ([1, 2], 3, ValueError, "got 2 seeds for 3 run"),
+        (1.5, 2, TypeError, "seed must be"),
+        ("7", None, TypeError, "seed must be"),
+        (True, None, TypeError, "seed must be"),
+        (-1, None, ValueError, "non-negative"),
+        (0, 0, ValueError, "runs must be a positive integer"),
+        (0, 2.5, ValueError, "runs must be a positive integer"),
+    ],
+)
+def test_bad_seeds(seed, runs, exc, msg):
+    with pytest.raises(exc, match=msg):
+        run_generators(seed, runs)
