@@ -1,0 +1,62 @@
+"""The paper's headline experiment at a glance (``fofly demo``, the README's main job).
+
+HMFOA and scipy's DE on the inverse kinematics of the built-in YuMi left arm at the paper's
+target pose (eq. 25), with the paper's budget (population 100, 1000 iterations) and a few
+seeds, printed as Tables 4, 5 and 6 beside the paper's numbers.  The full 50-run
+reproduction is ``fofly bench --preset paper``.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TextIO
+
+from .execute import run_grid
+from .grid import build_grid
+from .report import build_sections
+from .results import read_results
+from .stats import DEFAULT_SR_THRESHOLD
+
+__all__ = ["DEMO_ALGORITHMS", "FULL_COMMAND", "run_demo"]
+
+DEMO_ALGORITHMS = ("hmfoa", "scipy-de")
+FULL_COMMAND = "fofly bench --preset paper --report report/"
+
+
+def run_demo(
+    *,
+    seeds: int = 5,
+    max_iter: int = 1000,
+    algorithms: Sequence[str] = DEMO_ALGORITHMS,
+    results: str | os.PathLike[str] | None = None,
+    workers: int | None = None,
+    quiet: bool = False,
+    out: TextIO | None = None,
+) -> Path | None:
+    """Run the demo and print its tables; returns the results path if one was given."""
+    out = sys.stdout if out is None else out
+    grid = build_grid(list(algorithms), ["YuMiIK"], runs=seeds, max_iter=max_iter)
+    with tempfile.TemporaryDirectory(prefix="fofly-demo-") as tmp:
+        path = Path(results) if results is not None else Path(tmp) / "demo.jsonl"
+        summary = run_grid(grid, path, workers=workers, quiet=quiet)
+        records = read_results(path)
+        keys = {c.key(s) for c in grid.cells for s in c.seeds}
+        records = [r for r in records if r.key in keys]
+        (section,) = build_sections(records, DEFAULT_SR_THRESHOLD)
+    print(
+        "HMFOA paper (Shi et al. 2020), Section 4.3: inverse kinematics of the YuMi left arm "
+        "at the target pose of eq. 25",
+        file=out,
+    )
+    print(
+        f"{len(records)} runs (seeds 0-{seeds - 1}; the paper: 50), {summary.wall_s:.1f} s.\n",
+        file=out,
+    )
+    for t in section.tables:
+        print(t.markdown(), file=out)
+    print(f"Full reproduction (Tables 3-6, Figures 5-6, 50 runs): {FULL_COMMAND}", file=out)
+    return None if results is None else Path(results)

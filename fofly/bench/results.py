@@ -1,0 +1,347 @@
+"""The results file: JSON Lines, one record per finished run, safe against crashes.
+
+Format (version 1)::
+
+    {"format": "fofly-bench-results", "version": 1, "fofly": "0.1.0"}      <- header line
+    {"algorithm": "hmfoa", "hyper": {}, "problem": {"id": ..., "kwargs": {...}},
+     "pop_size": 60, "max_iter": 1000, "seed": 3, "best_f": ..., "best_x": [...],
+     "nfev": 60060, "nit": 1000, "optimum": 0.0, "wall_s": ..., "batch": 50,
+     "curve": "<base64 of zlib of little-endian float64>"}                  <- one per run
+
+* ``curve`` is the best-so-far after initialisation (index 0) and after every iteration
+  (``nit + 1`` values), stored losslessly (float64 bytes, zlib, base64: about 3-10 kB per
+  1001-point curve).  Floats elsewhere are JSON's shortest round-trip repr, also lossless.
+* ``wall_s`` is the batched call's wall time divided by its number of runs (``batch``).
+* Finished runs are appended with one ``write`` + ``fsync`` per batch, under an exclusive
+  lock (one bench per file).  A kill mid-write can only leave a last line without its
+  newline: reading ignores it and the next append cuts it off, so a rerun recomputes that
+  run (nothing lost, nothing counted twice).  A record is committed by its newline.
+* Anything else malformed (bad JSON, a missing field, a foreign or newer file) raises
+  :class:`ResultsError` naming the line, and the file is left untouched.
+* A new file is created atomically (temporary file + rename) holding just the header.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import os
+import tempfile
+import zlib
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .grid import run_key
+
+try:  # POSIX advisory lock; without it (Windows) two benches on one file are not detected
+    import fcntl
+except ImportError:  # pragma: no cover - not on this platform
+    fcntl = None  # type: ignore[assignment]
+
+__all__ = [
+    "FORMAT",
+    "VERSION",
+    "ResultsError",
+    "ResultsFile",
+    "RunRecord",
+    "decode_curve",
+    "encode_curve",
+    "read_results",
+]
+
+FORMAT = "fofly-bench-results"
+VERSION = 1
+
+
+class ResultsError(ValueError):
+    """A results file that cannot be used (foreign, corrupt, newer, or in use)."""
+
+
+def encode_curve(curve: Any) -> str:
+    """float64 values -> base64 text of their zlib-compressed little-endian bytes."""
+    raw = np.ascontiguousarray(curve, dtype="<f8").tobytes()
+    return base64.b64encode(zlib.compress(raw, 6)).decode("ascii")
+
+
+def decode_curve(text: str) -> np.ndarray:
+    """Inverse of :func:`encode_curve`."""
+    raw = zlib.decompress(base64.b64decode(text.encode("ascii"), validate=True))
+    if len(raw) % 8:
+        raise ValueError("curve bytes are not a whole number of float64 values")
+    return np.frombuffer(raw, dtype="<f8").astype(np.float64)
+
+
+@dataclass
+class RunRecord:
+    """One finished run."""
+
+    algorithm: str
+    problem: dict[str, Any]
+    pop_size: int
+    max_iter: int
+    seed: int
+    best_f: float
+    best_x: list[float]
+    nfev: int
+    nit: int
+    curve: np.ndarray
+    hyper: dict[str, Any] = field(default_factory=dict)
+    optimum: float | None = None
+    wall_s: float = 0.0
+    batch: int = 1
+
+    @property
+    def settings(self) -> dict[str, Any]:
+        return {"pop_size": self.pop_size, "max_iter": self.max_iter, "hyper": self.hyper}
+
+    @property
+    def key(self) -> str:
+        """Identity of the run (algorithm, problem + kwargs, settings, seed)."""
+        return run_key(self.algorithm, self.problem, self.settings, self.seed)
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "algorithm": self.algorithm,
+            "hyper": self.hyper,
+            "problem": self.problem,
+            "pop_size": self.pop_size,
+            "max_iter": self.max_iter,
+            "seed": self.seed,
+            "best_f": self.best_f,
+            "best_x": self.best_x,
+            "nfev": self.nfev,
+            "nit": self.nit,
+            "optimum": self.optimum,
+            "wall_s": self.wall_s,
+            "batch": self.batch,
+            "curve": encode_curve(self.curve),
+        }
+
+    @classmethod
+    def from_json(cls, d: Any) -> RunRecord:
+        """Validate and convert one parsed line (``ValueError`` naming what is wrong)."""
+        if not isinstance(d, dict):
+            raise ValueError(f"a record must be a JSON object, got {type(d).__name__}")
+        missing = [k for k in _FIELDS if k not in d]
+        if missing:
+            raise ValueError(f"record lacks field(s) {missing}")
+        for k, types in _FIELDS.items():
+            v = d[k]
+            if not isinstance(v, types) or (isinstance(v, bool) and bool not in types):
+                raise ValueError(f"field {k!r} has the wrong type ({type(v).__name__})")
+        p = d["problem"]
+        if not (isinstance(p.get("id"), str) and isinstance(p.get("kwargs"), dict)):
+            raise ValueError("field 'problem' must be {'id': str, 'kwargs': {...}}")
+        try:
+            curve = decode_curve(d["curve"])
+        except (ValueError, zlib.error) as exc:
+            raise ValueError(f"field 'curve' is not an encoded curve ({exc})") from None
+        return cls(
+            algorithm=d["algorithm"],
+            problem={"id": p["id"], "kwargs": p["kwargs"]},
+            pop_size=d["pop_size"],
+            max_iter=d["max_iter"],
+            seed=d["seed"],
+            best_f=float(d["best_f"]),
+            best_x=[float(v) for v in d["best_x"]],
+            nfev=d["nfev"],
+            nit=d["nit"],
+            curve=curve,
+            hyper=d["hyper"],
+            optimum=None if d["optimum"] is None else float(d["optimum"]),
+            wall_s=float(d["wall_s"]),
+            batch=d["batch"],
+        )
+
+
+_NUM = (int, float)
+_FIELDS: dict[str, tuple[type, ...]] = {
+    "algorithm": (str,),
+    "hyper": (dict,),
+    "problem": (dict,),
+    "pop_size": (int,),
+    "max_iter": (int,),
+    "seed": (int,),
+    "best_f": _NUM,
+    "best_x": (list,),
+    "nfev": (int,),
+    "nit": (int,),
+    "optimum": (*_NUM, type(None)),
+    "wall_s": _NUM,
+    "batch": (int,),
+    "curve": (str,),
+}
+
+
+def _header() -> bytes:
+    from .. import __version__
+
+    h = {"format": FORMAT, "version": VERSION, "fofly": __version__}
+    return (json.dumps(h) + "\n").encode()
+
+
+def _dumps(rec: RunRecord) -> bytes:
+    return (json.dumps(rec.to_json(), separators=(",", ":")) + "\n").encode()
+
+
+def _parse(path: Path, data: bytes) -> tuple[list[RunRecord], int]:
+    """Records and the length of the valid prefix (everything up to the last newline)."""
+    end = data.rfind(b"\n") + 1
+    if end == 0:
+        raise ResultsError(
+            f"{path} is not a fofly results file: no complete header line "
+            f'(expected {{"format": "{FORMAT}", ...}})'
+        )
+    lines = data[:end].split(b"\n")[:-1]
+    try:
+        header = json.loads(lines[0])
+    except (ValueError, UnicodeDecodeError):
+        header = None
+    if not isinstance(header, dict) or header.get("format") != FORMAT:
+        raise ResultsError(
+            f"{path} is not a fofly results file: its first line is not a "
+            f'{{"format": "{FORMAT}", ...}} header'
+        )
+    if header.get("version") != VERSION:
+        raise ResultsError(
+            f"{path} is results format version {header.get('version')!r}; "
+            f"this fofly reads version {VERSION}"
+        )
+    records = []
+    for i, line in enumerate(lines[1:], start=2):
+        if not line.strip():
+            continue
+        try:
+            records.append(RunRecord.from_json(json.loads(line)))
+        except (ValueError, TypeError, UnicodeDecodeError) as exc:
+            raise ResultsError(f"{path} line {i} is corrupt: {exc}") from None
+    return records, end
+
+
+def read_results(path: str | os.PathLike[str]) -> list[RunRecord]:
+    """Every complete record of a results file (a truncated last line is ignored).
+
+    Duplicate runs (the same key twice, e.g. two files concatenated) count once.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ResultsError(f"no results file at {path}")
+    records, _ = _parse(path, path.read_bytes())
+    return _unique(records)
+
+
+def _unique(records: Iterable[RunRecord]) -> list[RunRecord]:
+    seen: dict[str, RunRecord] = {}
+    for r in records:
+        seen.setdefault(r.key, r)
+    return list(seen.values())
+
+
+class ResultsFile:
+    """A results file opened for a bench: locked, repaired, appended to run by run.
+
+    Use as a context manager::
+
+        with ResultsFile(path) as rf:
+            done = rf.keys          # keys of the finished runs
+            rf.append(records)      # one write + fsync
+    """
+
+    def __init__(self, path: str | os.PathLike[str]) -> None:
+        self.path = Path(path)
+        self._fd: int | None = None
+        self.records: list[RunRecord] = []
+        self.keys: set[str] = set()
+        self.repaired = 0  # bytes of a truncated last line cut off on opening
+
+    def __enter__(self) -> ResultsFile:
+        self.open()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
+
+    def open(self) -> None:
+        """Create (atomically) or validate the file, lock it, cut off a truncated tail."""
+        if self.path.is_dir():
+            raise ResultsError(f"{self.path} is a directory, not a results file")
+        if not self.path.exists() or self.path.stat().st_size == 0:
+            self._create()
+        fd = os.open(self.path, os.O_RDWR | os.O_APPEND)
+        try:
+            if fcntl is not None:
+                try:
+                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                except BlockingIOError:
+                    raise ResultsError(
+                        f"{self.path} is in use by another fofly bench (locked)"
+                    ) from None
+            data = _read_all(fd)
+            records, end = _parse(self.path, data)  # raises before anything is changed
+            if end < len(data):
+                os.ftruncate(fd, end)
+                os.fsync(fd)
+                self.repaired = len(data) - end
+        except BaseException:
+            os.close(fd)
+            raise
+        self._fd = fd
+        self.records = _unique(records)
+        self.keys = {r.key for r in self.records}
+
+    def _create(self) -> None:
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.path.parent)
+        try:
+            os.write(fd, _header())
+            os.fsync(fd)
+            os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; use the usual mode
+        finally:
+            os.close(fd)
+        os.replace(tmp, self.path)
+
+    def append(self, records: Iterable[RunRecord]) -> int:
+        """Append the runs not already in the file; one write + fsync. Returns how many."""
+        if self._fd is None:
+            raise RuntimeError("ResultsFile is not open")
+        new = []
+        for r in records:
+            if r.key not in self.keys:
+                self.keys.add(r.key)
+                new.append(r)
+        if not new:
+            return 0
+        _write_all(self._fd, b"".join(_dumps(r) for r in new))
+        os.fsync(self._fd)
+        self.records += new
+        return len(new)
+
+    def close(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)  # releases the lock
+            self._fd = None
+
+
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
+def _read_all(fd: int) -> bytes:
+    os.lseek(fd, 0, os.SEEK_SET)
+    chunks = []
+    while chunk := os.read(fd, 1 << 20):
+        chunks.append(chunk)
+    return b"".join(chunks)
+
+
+def _write_all(fd: int, data: bytes) -> None:
+    view = memoryview(data)
+    while view:
+        n = os.write(fd, view)
+        view = view[n:]
