@@ -197,7 +197,7 @@ def _iter_dask(
         futures = [
             client.submit(run_cell, c, classes.get(c.algorithm.name), pure=False) for c in cells
         ]
-        for f in dask_completed(futures):
+        for f in dask_completed(futures, loop=client.loop):
             yield f.result()
     finally:
         if futures:

@@ -247,16 +247,11 @@ def _problem_id(name: str) -> str:
 
 def _check_algorithm(name: str) -> str:
     from .. import algorithms
-    from ..registry import PluginError
 
     infos = algorithms.available()
     key = name.lower()
     if key not in infos:
         raise GridError(f"unknown algorithm {name!r}; known: {', '.join(infos) or 'none'}")
-    try:
-        algorithms.get(key)
-    except PluginError as exc:
-        raise GridError(f"algorithm {name!r} cannot be used: {exc}") from None
     return key
 
 
@@ -389,9 +384,11 @@ def preset_grid(
 
 
 def check_grid(grid: Grid) -> None:
-    """Build every problem and every (algorithm, problem) pair once: bad kwargs, bad
-    hyper-parameters or a pop_size an algorithm cannot use fail here, before any run."""
+    """Build every problem and every (algorithm, problem) pair once: a plugin that fails to
+    import, bad kwargs, bad hyper-parameters or a pop_size an algorithm cannot use fail
+    here, before any run."""
     from .. import algorithms
+    from ..registry import PluginError
 
     problems: dict[ProblemSpec, Any] = {}
     seen = set()
@@ -415,5 +412,7 @@ def check_grid(grid: Grid) -> None:
                 runs=1,
                 **c.algorithm.hyper,
             )
+        except PluginError as exc:
+            raise GridError(f"algorithm {c.algorithm.name!r} cannot be used: {exc}") from None
         except (TypeError, ValueError) as exc:
             raise GridError(f"{c.algorithm.label} on {c.problem.label}: {exc}") from None

@@ -1,0 +1,304 @@
+"""fofly.bench: grids, the results file, executors, resuming after a kill."""
+
+from __future__ import annotations
+
+import json
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_bench_toy import registered
+
+import fofly
+from fofly import bench
+from fofly.bench.execute import pending_cells
+from fofly.bench.grid import parse_spec
+from fofly.bench.results import FORMAT, decode_curve, encode_curve
+from fofly.cli import main
+
+TESTS = Path(__file__).resolve().parent
+SMALL = ["Sphere:dim=4", "Ackley:dim=3"]
+
+
+@pytest.fixture
+def toy():
+    with registered() as name:
+        yield name
+
+
+def _numbers(records):
+    """Everything a run computed (not its wall time), keyed by run."""
+    return {
+        r.key: (r.best_f, tuple(r.best_x), r.nfev, r.nit, r.curve.tobytes(), r.optimum)
+        for r in records
+    }
+
+
+# -- grids ---------------------------------------------------------------------------------
+def test_presets_are_the_papers_settings_with_scipy_de():
+    t3 = bench.preset_grid("table3")
+    assert len(t3.cells) == 7 * 8 and t3.runs == 7 * 8 * 50
+    assert {c.problem.name for c in t3.cells} == set(fofly.envs.FUNCTIONS)
+    assert {(c.pop_size, c.max_iter, c.problem.kwargs["dim"]) for c in t3.cells} == {(60, 1000, 30)}
+    assert {c.seeds for c in t3.cells} == {tuple(range(50))}
+    t4 = bench.preset_grid("table4")
+    assert [c.problem.id for c in t4.cells] == ["fofly/YuMiIK-v0"] * 7
+    assert {(c.pop_size, c.max_iter) for c in t4.cells} == {(100, 1000)}
+    sh = bench.preset_grid("shifted")
+    assert {c.problem.name for c in sh.cells} == {f"Shifted{n}" for n in fofly.envs.FUNCTIONS}
+    for g in (t3, t4, sh):
+        assert {c.algorithm.name for c in g.cells} == set(bench.ALGORITHMS)
+        assert "scipy-de" in {c.algorithm.name for c in g.cells}
+    assert len(bench.preset_grid("paper").cells) == len(t3.cells) + len(t4.cells) + len(sh.cells)
+    quick = bench.preset_grid("table4", algorithms=["hmfoa", "scipy-de"], runs=3, max_iter=10)
+    assert [(c.algorithm.name, c.seeds, c.max_iter) for c in quick.cells] == [
+        ("hmfoa", (0, 1, 2), 10),
+        ("scipy-de", (0, 1, 2), 10),
+    ]
+
+
+def test_grid_seeds_batches_and_keys(toy):
+    g = bench.build_grid([toy, "toy:shrink=0.5"], SMALL, runs=5, seed=10, batch=2, max_iter=3)
+    assert [c.seeds for c in g.cells[:3]] == [(10, 11), (12, 13), (14,)]
+    assert g.runs == 2 * 2 * 5
+    keys = [c.key(s) for c in g.cells for s in c.seeds]
+    assert len(set(keys)) == len(keys) == 20
+    assert g.cells[0].problem.kwargs == {"dim": 4}
+    assert g.cells[3].algorithm.hyper == {"shrink": 0.5}
+    # a function takes --dim unless it names its own; IK takes no dim
+    g2 = bench.build_grid([toy], ["Sphere", "Rastrigin:dim=7"], runs=1, dim=12)
+    assert [c.problem.kwargs for c in g2.cells] == [{"dim": 12}, {"dim": 7}]
+    assert [c.pop_size for c in g2.cells] == [60, 60]
+
+
+def test_parse_spec():
+    assert parse_spec("ShiftedSphere:dim=10,shift_seed=3,rotate=true") == (
+        "ShiftedSphere",
+        {"dim": 10, "shift_seed": 3, "rotate": True},
+    )
+    assert parse_spec("hmfoa:bound=clip,w=0.5") == ("hmfoa", {"bound": "clip", "w": 0.5})
+    with pytest.raises(bench.GridError, match="expected key=value"):
+        parse_spec("Sphere:dim")
+
+
+def test_unknown_names_list_the_known_ones(toy):
+    with pytest.raises(bench.GridError, match=r"unknown algorithm 'nope'; known: .*hmfoa.*toy"):
+        bench.build_grid(["nope"], SMALL)
+    with pytest.raises(bench.GridError, match=r"unknown problem 'Spher'; known: Sphere, "):
+        bench.build_grid([toy], ["Spher"])
+    with pytest.raises(bench.GridError, match=r"unknown preset 'table9'; known: table3, table4"):
+        bench.preset_grid("table9")
+    with pytest.raises(bench.GridError, match="runs must be an integer >= 1, got 0"):
+        bench.build_grid([toy], SMALL, runs=0)
+
+
+def test_bad_settings_fail_before_the_results_file_is_made(toy, tmp_path):
+    path = tmp_path / "r.jsonl"
+    g = bench.build_grid(["toy:shrink=3"], SMALL, runs=1, max_iter=2)
+    with pytest.raises(bench.GridError, match=r"toy\[shrink=3\] on Sphere\[dim=4\]: shrink"):
+        bench.run_grid(g, path, executor="inline", quiet=True)
+    g = bench.build_grid(["toy:speed=3"], SMALL, runs=1, max_iter=2)
+    with pytest.raises(bench.GridError, match=r"unknown hyper-parameter\(s\) \['speed'\]"):
+        bench.run_grid(g, path, executor="inline", quiet=True)
+    g = bench.build_grid([toy], ["Sphere:dim=4,colour=3"], runs=1, max_iter=2)
+    with pytest.raises(bench.GridError, match=r"Sphere\[colour=3,dim=4\].*colour"):
+        bench.run_grid(g, path, executor="inline", quiet=True)
+    assert not path.exists()
+
+
+# -- the results file ----------------------------------------------------------------------
+def _grid(toy, runs=3, **kw):
+    return bench.build_grid([toy, "toy:shrink=0.7"], SMALL, runs=runs, max_iter=15, **kw)
+
+
+def test_curves_and_records_round_trip_losslessly(toy, tmp_path):
+    c = np.array([1e300, 0.1 + 0.2, 5e-324, 0.0, np.pi])
+    assert np.array_equal(decode_curve(encode_curve(c)), c)
+    path = tmp_path / "r.jsonl"
+    bench.run_grid(_grid(toy), path, executor="inline", quiet=True)
+    first = path.read_text().splitlines()[0]
+    assert json.loads(first)["format"] == FORMAT
+    recs = bench.read_results(path)
+    assert len(recs) == 12
+    r = recs[0]
+    assert r.algorithm == "toy" and r.nit == 15 and len(r.curve) == 16
+    assert r.nfev == 60 * 16 and r.batch == 3
+    assert np.all(np.diff(r.curve) <= 0) and r.curve[-1] == r.best_f
+    assert fofly.make("Sphere", dim=4).evaluate(np.array(r.best_x)) == r.best_f
+    again = bench.RunRecord.from_json(json.loads(json.dumps(r.to_json())))
+    assert _numbers([again]) == _numbers([r])
+
+
+def test_rerun_skips_finished_runs_and_completes_the_rest(toy, tmp_path):
+    path = tmp_path / "r.jsonl"
+    s = bench.run_grid(_grid(toy, runs=2), path, executor="inline", quiet=True)
+    assert (s.ran, s.skipped) == (8, 0)
+    s = bench.run_grid(_grid(toy, runs=3), path, executor="inline", quiet=True)
+    assert (s.ran, s.skipped, s.total) == (4, 8, 12)
+    s = bench.run_grid(_grid(toy, runs=3), path, executor="inline", quiet=True)
+    assert (s.ran, s.skipped) == (0, 12)
+    assert len(path.read_text().splitlines()) == 1 + 12
+    fresh = tmp_path / "fresh.jsonl"
+    bench.run_grid(_grid(toy, runs=3), fresh, executor="inline", quiet=True)
+    assert _numbers(bench.read_results(path)) == _numbers(bench.read_results(fresh))
+
+
+def test_truncated_last_line_is_ignored_then_repaired(toy, tmp_path):
+    path = tmp_path / "r.jsonl"
+    bench.run_grid(_grid(toy), path, executor="inline", quiet=True)
+    whole = path.read_bytes()
+    lines = whole.splitlines(keepends=True)
+    cut = b"".join(lines[:-1]) + lines[-1][: len(lines[-1]) // 2]  # a kill mid-write
+    path.write_bytes(cut)
+    assert len(bench.read_results(path)) == 11
+    assert path.read_bytes() == cut  # reading changes nothing
+    s = bench.run_grid(_grid(toy), path, executor="inline", quiet=True)
+    assert s.ran == 1 and s.repaired_bytes == len(lines[-1]) // 2
+    assert _numbers(bench.read_results(path)) == _numbers(
+        bench.RunRecord.from_json(json.loads(x)) for x in lines[1:]
+    )
+
+
+@pytest.mark.parametrize(
+    ("content", "match"),
+    [
+        (b"name,score\nfoo,1\n", "not a fofly results file"),
+        (b'{"format": "something-else"}\n', "not a fofly results file"),
+        (b'{"format": "fofly-bench-results", "version": 99}\n', "version 99"),
+        (b'{"format": "fofly-bench-results", "version": 1}\n{"algorithm": \n{}\n', "line 2"),
+        (b'{"format": "fofly-bench-results", "version": 1}\n{"algorithm": "x"}\n', "lacks"),
+        (b"no newline at all", "no complete header line"),
+    ],
+)
+def test_foreign_or_corrupt_files_are_refused_untouched(toy, tmp_path, content, match):
+    path = tmp_path / "r.jsonl"
+    path.write_bytes(content)
+    with pytest.raises(bench.ResultsError, match=match):
+        bench.read_results(path)
+    with pytest.raises(bench.ResultsError, match=match):
+        bench.run_grid(_grid(toy), path, executor="inline", quiet=True)
+    assert path.read_bytes() == content
+
+
+def test_a_corrupt_record_in_the_middle_is_an_error(toy, tmp_path):
+    path = tmp_path / "r.jsonl"
+    bench.run_grid(_grid(toy), path, executor="inline", quiet=True)
+    lines = path.read_bytes().splitlines(keepends=True)
+    lines[3] = lines[3].replace(b'"nfev":', b'"nfev":"many",')
+    path.write_bytes(b"".join(lines))
+    with pytest.raises(bench.ResultsError, match="line 4 is corrupt"):
+        bench.read_results(path)
+
+
+def test_one_bench_per_results_file(toy, tmp_path):
+    path = tmp_path / "r.jsonl"
+    with bench.ResultsFile(path):
+        with pytest.raises(bench.ResultsError, match="in use by another fofly bench"):
+            bench.run_grid(_grid(toy), path, executor="inline", quiet=True)
+    assert bench.run_grid(_grid(toy), path, executor="inline", quiet=True).ran == 12
+
+
+# -- executors -----------------------------------------------------------------------------
+def test_batching_does_not_change_the_numbers(toy, tmp_path):
+    whole, single = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    bench.run_grid(_grid(toy), whole, executor="inline", quiet=True)
+    bench.run_grid(_grid(toy, batch=1), single, executor="inline", quiet=True)
+    a, b = bench.read_results(whole), bench.read_results(single)
+    assert {r.batch for r in a} == {3} and {r.batch for r in b} == {1}
+    assert _numbers(a) == _numbers(b)
+    # each seed starts elsewhere; both toy settings start from the same seed-k sample
+    assert len({r.curve[0] for r in a}) == 2 * 3
+
+
+def test_pending_cells_keeps_only_missing_seeds(toy):
+    g = _grid(toy)
+    done = {g.cells[0].key(1), g.cells[1].key(0), g.cells[1].key(1), g.cells[1].key(2)}
+    todo = pending_cells(g, done)
+    assert [c.seeds for c in todo] == [(0, 2), (0, 1, 2), (0, 1, 2)]
+
+
+def test_cli_in_process_local_processes_and_dask_agree(toy, tmp_path):
+    from distributed import LocalCluster
+
+    args = ["bench", "-a", "toy", "toy:shrink=0.7", "-p", *SMALL, "--runs", "3"]
+    args += ["--max-iter", "15", "-q"]
+    paths = {k: tmp_path / f"{k}.jsonl" for k in ("inline", "process", "dask")}
+    assert main([*args, "-o", str(paths["inline"]), "--in-process"]) == 0
+    assert main([*args, "-o", str(paths["process"]), "--workers", "2"]) == 0
+    with LocalCluster(
+        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
+    ) as cluster:
+        assert (
+            main([*args, "-o", str(paths["dask"]), "--scheduler", cluster.scheduler_address]) == 0
+        )
+    results = {k: bench.read_results(p) for k, p in paths.items()}
+    assert len(results["inline"]) == 12
+    assert _numbers(results["inline"]) == _numbers(results["process"]) == _numbers(results["dask"])
+
+
+def test_a_failing_cell_keeps_the_finished_runs(toy, tmp_path):
+    path = tmp_path / "r.jsonl"
+    g = _grid(toy)
+    calls = []
+
+    def boom(records):
+        calls.append(len(records))
+        if len(calls) == 2:
+            raise RuntimeError("stop here")
+
+    with pytest.raises(RuntimeError, match="stop here"):
+        bench.run_grid(g, path, executor="inline", quiet=True, on_records=boom)
+    assert len(bench.read_results(path)) == 6
+    assert bench.run_grid(g, path, executor="inline", quiet=True).ran == 6
+
+
+# -- kill and rerun ------------------------------------------------------------------------
+def _cli(args: list[str]) -> list[str]:
+    code = (
+        "import sys; sys.path.insert(0, sys.argv[1]); import test_bench_toy; "
+        "test_bench_toy.register(); from fofly.cli import main; sys.exit(main(sys.argv[2:]))"
+    )
+    return [sys.executable, "-c", code, str(TESTS), *args]
+
+
+def _records_in(path: Path) -> int:
+    try:
+        return max(0, path.read_bytes().count(b"\n") - 1)
+    except FileNotFoundError:
+        return 0
+
+
+def test_killed_bench_rerun_gives_the_uninterrupted_report(tmp_path):
+    args = ["bench", "-a", "toy", "toy:shrink=0.95", "-p", *SMALL, "--runs", "3", "--batch", "1"]
+    args += ["--max-iter", "1500", "--in-process", "-q"]
+    killed, whole = tmp_path / "killed.jsonl", tmp_path / "whole.jsonl"
+    proc = subprocess.Popen(_cli([*args, "-o", str(killed)]))
+    try:
+        deadline = time.monotonic() + 60
+        while _records_in(killed) < 3 and proc.poll() is None and time.monotonic() < deadline:
+            time.sleep(0.005)
+        assert proc.poll() is None, "the bench ended before it could be killed"
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    n = _records_in(killed)
+    assert 3 <= n < 12
+    assert subprocess.run(_cli([*args, "-o", str(killed)]), check=False).returncode == 0
+    assert subprocess.run(_cli([*args, "-o", str(whole)]), check=False).returncode == 0
+    assert _records_in(killed) == _records_in(whole) == 12
+    reports = {}
+    for name, path in (("killed", killed), ("whole", whole)):
+        out = tmp_path / f"report_{name}"
+        assert main(["report", str(path), "-o", str(out)]) == 0
+        reports[name] = {p.name: p.read_bytes() for p in sorted(out.iterdir())}
+    assert reports["killed"] == reports["whole"]
+    assert set(reports["whole"]) == {
+        "report.md",
+        *(f"functions_d{d}_m60_t1500.{ext}" for d in (3, 4) for ext in ("csv", "png")),
+    }
