@@ -1,0 +1,86 @@
+"""The ``fofly`` command: list, bench, report; bad input gives exit 2 and a clear message."""
+
+from __future__ import annotations
+
+import pytest
+from test_bench_toy import registered
+
+from fofly import bench
+from fofly.cli import main
+
+
+@pytest.fixture
+def toy():
+    with registered() as name:
+        yield name
+
+
+def _fail(argv, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    return exc.value.code, capsys.readouterr().err
+
+
+def test_list_still_lists_problems_and_algorithms(capsys):
+    assert main(["list"]) == 0
+    out = capsys.readouterr().out
+    assert "fofly/Sphere-v0" in out and "fofly/YuMiIK-v0" in out
+    assert "hmfoa" in out and "scipy-de" in out
+
+
+def test_bench_then_report(toy, tmp_path, capsys):
+    res, rep = tmp_path / "r.jsonl", tmp_path / "rep"
+    argv = ["bench", "-a", "toy", "-p", "Sphere:dim=3", "--runs", "2", "--max-iter", "5"]
+    assert main([*argv, "-o", str(res), "--in-process", "--report", str(rep)]) == 0
+    err = capsys.readouterr().err
+    assert "2 run(s) finished, 0 already in" in err
+    assert len(bench.read_results(res)) == 2
+    md = (rep / "report.md").read_text()
+    assert "| f1 | Best |" in md and "population 60, 5 iterations, 2 runs" in md
+    assert main([*argv, "-o", str(res), "--in-process"]) == 0
+    assert "2 of 2 runs already in" in capsys.readouterr().err
+    assert main(["report", str(res), "-o", str(rep), "--no-figures", "--sr-threshold", "1e3"]) == 0
+    assert "|  | SR | 100% |" in (rep / "report.md").read_text()  # every f <= 1e3
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["bench", "-a", "nope", "-p", "Sphere"], "unknown algorithm 'nope'; known: ae-lgms-foa"),
+        (["bench", "-a", "hmfoa", "-p", "Sphre"], "unknown problem 'Sphre'; known: Sphere"),
+        (["bench", "--preset", "table9"], "invalid choice: 'table9' (choose from 'table3'"),
+        (["bench", "--preset", "table3", "-p", "Sphere"], "either --preset or --problems"),
+        (["bench", "-p", "Sphere"], "give --algorithms"),
+        (["bench"], "give a --preset or a list of --problems"),
+        (["bench", "--preset", "table3", "--runs", "0"], "expected a positive integer, got '0'"),
+        (["bench", "--preset", "table3", "--runs", "x"], "expected a positive integer, got 'x'"),
+        (["report", "r.jsonl", "--sr-threshold", "abc"], "expected a number such as 1e-9"),
+        (["report", "r.jsonl", "--sr-threshold", "nan"], "expected a number >= 0"),
+        (["report", "r.jsonl", "--plot-floor", "0"], "expected a positive finite number"),
+        (["bench", "--preset", "table3", "--workers", "2", "--in-process"], "not allowed with"),
+    ],
+)
+def test_usage_errors_exit_2_with_a_clear_message(argv, message, capsys, tmp_path):
+    code, err = _fail(argv, capsys)
+    assert code == 2
+    assert message in err
+
+
+def test_bad_results_files_exit_2_and_stay_untouched(toy, tmp_path, capsys):
+    foreign = tmp_path / "data.csv"
+    foreign.write_bytes(b"a,b\n1,2\n")
+    corrupt = tmp_path / "c.jsonl"
+    corrupt.write_bytes(b'{"format": "fofly-bench-results", "version": 1}\n{"seed": 1}\n')
+    empty = tmp_path / "e.jsonl"
+    empty.write_bytes(b'{"format": "fofly-bench-results", "version": 1}\n')
+    bench_argv = ["bench", "-a", "toy", "-p", "Sphere:dim=3", "--runs", "1", "--max-iter", "2"]
+    for path, message in ((foreign, "is not a fofly results file"), (corrupt, "line 2 is corrupt")):
+        before = path.read_bytes()
+        for argv in (["report", str(path)], [*bench_argv, "--in-process", "-o", str(path)]):
+            code, err = _fail(argv, capsys)
+            assert code == 2 and message in err
+            assert path.read_bytes() == before
+    code, err = _fail(["report", str(empty), "-o", str(tmp_path / "rep")], capsys)
+    assert code == 2 and "the results hold no runs" in err
+    code, err = _fail(["report", str(tmp_path / "missing.jsonl")], capsys)
+    assert code == 2 and "no results file at" in err
