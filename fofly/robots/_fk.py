@@ -1,0 +1,206 @@
+"""The fast forward-kinematics kernel, compiled from a pytorch-kinematics serial chain.
+
+pytorch-kinematics stays the source of the model: the kernel reads the chain's float64 static
+transforms (link offset @ joint origin of every frame) and joint axes, and is tested against
+``chain.forward_kinematics`` to 1e-12.  It computes the same product differently:
+
+* the chain is ``M = C_0 J_1(q_1) C_1 J_2(q_2) ... J_n(q_n) C_n`` with constant ``C_i`` (the
+  static transforms between movable joints, fixed joints folded in);
+* a joint's motion is linear in ``(1, cos q, sin q)`` for a revolute joint about the unit axis
+  ``k`` (Rodrigues: ``R = I + sin q [k]x + (1 - cos q) [k]x^2``) and in ``(1, q)`` for a
+  prismatic one, so every factor ``K_i = J_i(q_i) C_i`` (``C_0`` folded into ``K_1``) is
+  ``P_i0 + u_i P_i1 + v_i P_i2`` with constant ``P``: one small matrix product for all
+  joints and candidates at once;
+* the ``n`` factors are multiplied as a balanced tree (``ceil(log2 n)`` batched products)
+  instead of ``n - 1`` sequential ones.
+
+Two memory layouts of that one algorithm: batch-first with 4x4 factors (``matmul`` of small
+stacks; cheapest per call, used on CPU for batches up to ``SMALL_BATCH``, in numpy, which has
+less per-operation overhead than torch) and batch-last with 3x4 affine factors (long
+contiguous rows; used in torch for larger batches and on CUDA).  numpy input in, numpy out;
+torch in, torch out on the input's device, whichever layout runs.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+
+__all__ = ["SMALL_BATCH", "ChainKernel"]
+
+#: CPU batches up to this size run the batch-first numpy layout; larger ones (and every CUDA
+#: batch) the batch-last torch layout.  Chosen from benchmarks/bench_ik.py on 2 CPU cores.
+SMALL_BATCH = 1024
+
+
+def _skew(k: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+
+
+def _motion_basis(kind: str, axis: np.ndarray) -> np.ndarray:
+    """(3, 4, 4): the joint motion is ``G0 + u G1 + v G2``."""
+    G = np.zeros((3, 4, 4))
+    if kind == "revolute":  # u = cos q, v = sin q
+        S = _skew(axis)
+        S2 = S @ S
+        G[0] = np.eye(4)
+        G[0, :3, :3] += S2
+        G[1, :3, :3] = -S2
+        G[2, :3, :3] = S
+    else:  # prismatic: u = q, v = 0
+        G[0] = np.eye(4)
+        G[1, :3, 3] = axis
+    return G
+
+
+def _frame_matrix(transform: Any) -> np.ndarray:
+    if transform is None:
+        return np.eye(4)
+    m = transform.get_matrix()
+    if m.dtype != torch.float64:
+        raise TypeError(f"chain transforms must be float64, got {m.dtype}")
+    return m.detach().cpu().numpy().reshape(-1, 4, 4)[0].astype(np.float64)
+
+
+class ChainKernel:
+    """Pose of the end frame of a serial chain for a batch of joint vectors."""
+
+    def __init__(self, chain: Any) -> None:
+        frames = [chain.find_frame(n) for n in chain.get_frame_names(exclude_fixed=False)]
+        consts, kinds, axes = [], [], []
+        cur = np.eye(4)
+        for fr in frames:
+            cur = cur @ _frame_matrix(fr.link.offset) @ _frame_matrix(fr.joint.offset)
+            if fr.joint.joint_type != "fixed":
+                consts.append(cur)
+                kinds.append(fr.joint.joint_type)
+                axes.append(fr.joint.axis.detach().cpu().numpy().astype(np.float64))
+                cur = np.eye(4)
+        consts.append(cur)
+        n = len(kinds)
+        if n == 0:
+            raise ValueError("the chain has no movable joint")
+        if n != len(chain.get_joint_parameter_names()):
+            raise ValueError("the chain's joints and its serial frames disagree")
+        P = np.empty((n, 3, 4, 4))
+        for i in range(n):
+            left = consts[0] if i == 0 else np.eye(4)
+            G = _motion_basis(kinds[i], axes[i])
+            P[i] = left @ G @ consts[i + 1]
+        self.dof = n
+        self._prismatic = np.array([k == "prismatic" for k in kinds])
+        self._any_prismatic = bool(self._prismatic.any())
+        self._pf = P.reshape(n, 3, 16).copy()  # batch-first: K = w (n,B,3) @ pf (n,3,16)
+        self._pb = np.ascontiguousarray(P[:, :, :3].reshape(n, 3, 12).transpose(0, 2, 1))
+        self._torch: dict[Any, tuple[Any, Any]] = {}
+
+    # -- the two layouts -----------------------------------------------------------------
+    def _coefficients(self, qt: Any, xp: Any, axis: int) -> Any:
+        u, v = xp.cos(qt), xp.sin(qt)
+        if self._any_prismatic:
+            mask = self._prismatic.reshape(-1, 1)
+            if xp is torch:
+                mask = torch.as_tensor(mask, device=qt.device)
+            u = xp.where(mask, qt, u)
+            v = xp.where(mask, xp.zeros_like(v), v)
+        return xp.stack([xp.ones_like(u), u, v], axis)
+
+    def _first_np(self, q: np.ndarray) -> np.ndarray:
+        """Batch-first numpy layout: (B, n) -> (B, 3, 4)."""
+        qt = q.T
+        K = (self._coefficients(qt, np, -1) @ self._pf).reshape(self.dof, q.shape[0], 4, 4)
+        while K.shape[0] > 1:
+            m, h = K.shape[0], K.shape[0] // 2
+            prod = K[0 : 2 * h : 2] @ K[1 : 2 * h : 2]
+            K = prod if m % 2 == 0 else np.concatenate([prod, K[m - 1 :]], 0)
+        return K[0, :, :3]
+
+    def _last_torch(self, q: Any) -> Any:
+        """Batch-last torch layout: (B, n) -> (3, 4, B)."""
+        pb = self._constants(q.device)
+        qt = q.T
+        K = (pb @ self._coefficients(qt, torch, 1)).reshape(self.dof, 3, 4, q.shape[0])
+        while K.shape[0] > 1:
+            m, h = K.shape[0], K.shape[0] // 2
+            A, B = K[0 : 2 * h : 2], K[1 : 2 * h : 2]
+            prod = (A[:, :, :3, None, :] * B[:, None, :, :, :]).sum(2)
+            prod[:, :, 3] += A[:, :, 3]
+            K = prod if m % 2 == 0 else torch.cat([prod, K[m - 1 :]], 0)
+        return K[0]
+
+    def _constants(self, device: Any) -> Any:
+        key = torch.device(device)
+        if key not in self._torch:
+            self._torch[key] = torch.as_tensor(self._pb, dtype=torch.float64, device=key)
+        return self._torch[key]
+
+    # -- public ----------------------------------------------------------------------------
+    def pose34(self, q: Any, *, layout: str | None = None) -> Any:
+        """Top 3 rows of the end pose, shape ``q.shape[:-1] + (3, 4)``, same library as ``q``.
+
+        ``q`` is float64 (numpy or torch); ``layout`` forces ``"first"`` or ``"last"``.
+        """
+        lead = tuple(q.shape[:-1])
+        flat = q.reshape(-1, self.dof)
+        b = flat.shape[0]
+        is_t = isinstance(q, torch.Tensor)
+        cpu = not is_t or q.device.type == "cpu"
+        if layout is None:
+            layout = "first" if cpu and b <= SMALL_BATCH else "last"
+        if layout == "first":
+            if is_t and not cpu:
+                raise ValueError("the batch-first numpy layout needs CPU input")
+            qn = flat.detach().numpy() if is_t else flat
+            out = self._first_np(np.ascontiguousarray(qn))
+            out = torch.from_numpy(out) if is_t else out
+        elif layout == "last":
+            qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
+            out = self._last_torch(qt).permute(2, 0, 1)
+            out = out if is_t else out.numpy()
+        else:
+            raise ValueError(f"layout must be 'first', 'last' or None, got {layout!r}")
+        return out.reshape(*lead, 3, 4)
+
+    def fitness(self, q: Any, target34: np.ndarray, weights34: np.ndarray) -> Any:
+        """``sum(weights * |target - pose|)`` over the 12 entries (eqs. 22-24).
+
+        ``target34`` and ``weights34`` are numpy arrays of shape ``(..., 3, 4)`` that
+        broadcast against ``q.shape[:-1] + (3, 4)``.
+        """
+        lead = tuple(q.shape[:-1])
+        flat = q.reshape(-1, self.dof)
+        b = flat.shape[0]
+        is_t = isinstance(q, torch.Tensor)
+        cpu = not is_t or q.device.type == "cpu"
+        if cpu and b <= SMALL_BATCH:
+            qn = flat.detach().numpy() if is_t else flat
+            M = self._first_np(np.ascontiguousarray(qn)).reshape(*lead, 3, 4)
+            F = (np.abs(M - target34) * weights34).sum((-1, -2))
+            return torch.from_numpy(F) if is_t else F
+        qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
+        M = self._last_torch(qt).reshape(3, 4, *lead)  # batch-last: no transpose copies
+        tt = torch.as_tensor(target34, dtype=torch.float64, device=qt.device)
+        ww = torch.as_tensor(weights34, dtype=torch.float64, device=qt.device)
+        tt, ww = _batch_last(tt, len(lead)), _batch_last(ww, len(lead))
+        F = ((M - tt).abs_() * ww).sum((0, 1))
+        return F if is_t else F.numpy()
+
+    def matrices(self, q: Any) -> Any:
+        """Full 4x4 end poses, shape ``q.shape[:-1] + (4, 4)``."""
+        M = self.pose34(q)
+        if isinstance(M, torch.Tensor):
+            last = torch.zeros((*M.shape[:-2], 1, 4), dtype=M.dtype, device=M.device)
+            last[..., 0, 3] = 1.0
+            return torch.cat([M, last], -2)
+        last = np.zeros((*M.shape[:-2], 1, 4))
+        last[..., 0, 3] = 1.0
+        return np.concatenate([M, last], -2)
+
+
+def _batch_last(t: Any, nlead: int) -> Any:
+    """(..., 3, 4) broadcastable against (*lead, 3, 4) -> (3, 4, ...) against (3, 4, *lead)."""
+    extra = nlead - (t.ndim - 2)
+    t = t.reshape((1,) * max(extra, 0) + tuple(t.shape))
+    return t.permute(t.ndim - 2, t.ndim - 1, *range(t.ndim - 2))

@@ -1,0 +1,170 @@
+"""The robot model: a float64 pytorch-kinematics serial chain with joint limits.
+
+Build one from a URDF (:func:`from_urdf`: text or a file path, plus the end link) or from a
+standard DH table (:func:`from_dh`, eq. 1 of the paper; the table is turned into URDF text,
+which :meth:`Robot.to_urdf` returns for viewing elsewhere).  Both roads go through the same
+safe URDF parser and the same float64 frame builder (see :mod:`fofly.robots.urdf`).
+
+``Robot.fk(q)`` is the fast batched forward kinematics (:mod:`fofly.robots._fk`), tested
+against ``Robot.chain.forward_kinematics`` (pytorch-kinematics, the reference) to 1e-12.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any
+
+import numpy as np
+
+from ._fk import ChainKernel
+from .dh import END_LINK, dh_spec
+from .urdf import ChainSpec, build_chain, load_urdf_text, parse_urdf, write_urdf
+
+__all__ = ["LENGTH_UNITS", "Robot", "from_dh", "from_urdf"]
+
+#: Length units a robot may declare, with their size in millimetres (the fitness of eq. 24
+#: weighs the position error in mm).
+LENGTH_UNITS = {"m": 1000.0, "cm": 10.0, "mm": 1.0}
+
+
+def _unit(length_unit: str) -> float:
+    if length_unit not in LENGTH_UNITS:
+        raise ValueError(f"length_unit must be one of {sorted(LENGTH_UNITS)}, got {length_unit!r}")
+    return LENGTH_UNITS[length_unit]
+
+
+class Robot:
+    """A serial manipulator: joint names and limits, the pytorch-kinematics chain, fast FK.
+
+    Build with :func:`from_urdf` or :func:`from_dh`.  Joint values are in radians (metres or
+    the robot's length unit for prismatic joints); poses are 4x4 homogeneous transforms of
+    the end link in the root link's frame, lengths in ``length_unit``.
+    """
+
+    def __init__(self, spec: ChainSpec, *, name: str | None = None, length_unit: str = "m"):
+        self._mm = _unit(length_unit)
+        self.length_unit = length_unit
+        self._spec = spec
+        self.name = name or spec.robot
+        #: the float64 pytorch-kinematics ``SerialChain`` (the reference model)
+        self.chain = build_chain(spec)
+        movable = spec.movable
+        self.joint_names: tuple[str, ...] = tuple(j.name for j in movable)
+        if list(self.joint_names) != list(self.chain.get_joint_parameter_names()):
+            raise RuntimeError("pytorch-kinematics reordered the joints")  # never expected
+        lower = np.array([j.lower for j in movable], dtype=np.float64)
+        upper = np.array([j.upper for j in movable], dtype=np.float64)
+        lower.flags.writeable = upper.flags.writeable = False
+        self.lower, self.upper = lower, upper
+        self._kernel = ChainKernel(self.chain)
+
+    # -- description -----------------------------------------------------------------------
+    @property
+    def dof(self) -> int:
+        """Number of movable joints."""
+        return len(self.joint_names)
+
+    @property
+    def end_link(self) -> str:
+        return self._spec.end_link
+
+    @property
+    def root_link(self) -> str:
+        return self._spec.root_link
+
+    @property
+    def mm_per_unit(self) -> float:
+        """Millimetres per length unit (1000 for a URDF in metres, 1 for the YuMi table)."""
+        return self._mm
+
+    def to_urdf(self, *, length_scale: float = 1.0) -> str:
+        """URDF text of the chain (kinematics only); ``length_scale=1e-3`` turns mm into m."""
+        return write_urdf(
+            self._spec,
+            length_scale=length_scale,
+            comment=f"fofly robot {self.name!r}: lengths in {self.length_unit} x "
+            f"{float(length_scale)!r}, angles in radians",
+        )
+
+    def __repr__(self) -> str:
+        return (
+            f"<Robot {self.name} dof={self.dof} {self.root_link}->{self.end_link} "
+            f"({self.length_unit})>"
+        )
+
+    # -- kinematics ----------------------------------------------------------------------
+    def _check_q(self, q: Any) -> Any:
+        from ..envs.base import is_torch
+
+        if is_torch(q):
+            import torch
+
+            q = q.detach().to(torch.float64)
+        else:
+            q = np.asarray(q, dtype=np.float64)
+        if q.ndim == 0 or q.shape[-1] != self.dof:
+            raise ValueError(
+                f"q must have shape (..., {self.dof}) for {self.name}, got {tuple(q.shape)}"
+            )
+        return q
+
+    def fk(self, q: Any) -> Any:
+        """End poses for joint vectors ``q`` of shape ``(..., dof)``: shape ``(..., 4, 4)``.
+
+        numpy (or array-like) in, numpy float64 out; torch in, torch float64 out on the
+        same device.  Joint limits are not enforced here.
+        """
+        return self._kernel.matrices(self._check_q(q))
+
+    def fk_reference(self, q: Any) -> Any:
+        """The same poses from pytorch-kinematics' ``chain.forward_kinematics`` (torch out)."""
+        import torch
+
+        q = self._check_q(q)
+        qt = torch.as_tensor(q, dtype=torch.float64)
+        lead = tuple(qt.shape[:-1])
+        if qt.device != torch.device(self.chain.device):
+            self.chain = self.chain.to(device=qt.device)
+        m = self.chain.forward_kinematics(qt.reshape(-1, self.dof)).get_matrix()
+        return m.reshape(*lead, 4, 4)
+
+    def random_joints(self, rng: np.random.Generator, size: int | tuple[int, ...] = ()) -> Any:
+        """Joint vectors uniform within the limits, from ``rng``; shape ``size + (dof,)``."""
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"rng must be a numpy Generator, got {type(rng).__name__}")
+        shape = (size,) if isinstance(size, (int, np.integer)) else tuple(size)
+        return self.lower + (self.upper - self.lower) * rng.random((*shape, self.dof))
+
+
+def from_urdf(
+    urdf: str | os.PathLike[str] | bytes,
+    end_link: str,
+    *,
+    root_link: str | None = None,
+    name: str | None = None,
+    length_unit: str = "m",
+) -> Robot:
+    """A robot from URDF text (or a file path): the serial chain from ``root_link`` (default:
+    the tree's root) to ``end_link``.  URDF lengths are metres by the URDF standard; say
+    ``length_unit="mm"`` for a file written in millimetres (the fitness weighs mm).
+
+    Raises :class:`fofly.robots.URDFError` for text that does not parse, declares a DTD or
+    entities, lacks the end link, is not a serial chain, or has joints without limits.
+    """
+    _unit(length_unit)
+    spec = parse_urdf(load_urdf_text(urdf), end_link, root_link)
+    return Robot(spec, name=name, length_unit=length_unit)
+
+
+def from_dh(
+    dh: Any, *, name: str = "dh-robot", degrees: bool = False, length_unit: str = "m"
+) -> Robot:
+    """A robot from a standard DH table, rows ``(d, theta_offset, a, alpha, lower, upper)``.
+
+    ``theta_offset`` is a constant added to the joint variable (eq. 1: ``theta_i = q_i +
+    offset_i``); angles in radians (``degrees=True`` converts them).  The table is turned
+    into URDF text and read back by :func:`from_urdf` (end link ``tool``, DH frame n).
+    """
+    _unit(length_unit)
+    text = write_urdf(dh_spec(dh, name=name, degrees=degrees))
+    return from_urdf(text, END_LINK, name=name, length_unit=length_unit)
