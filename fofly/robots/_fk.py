@@ -154,7 +154,7 @@ class ChainKernel:
                 raise ValueError("the batch-first numpy layout needs CPU input")
             qn = flat.detach().numpy() if is_t else flat
             out = self._first_np(np.ascontiguousarray(qn))
-            out = torch.from_numpy(out) if is_t else out
+            out = torch.from_numpy(np.asarray(out)) if is_t else out
         elif layout == "last":
             qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
             out = self._last_torch(qt).permute(2, 0, 1)
@@ -178,11 +178,11 @@ class ChainKernel:
             qn = flat.detach().numpy() if is_t else flat
             M = self._first_np(np.ascontiguousarray(qn)).reshape(*lead, 3, 4)
             F = (np.abs(M - target34) * weights34).sum((-1, -2))
-            return torch.from_numpy(F) if is_t else F
+            return torch.from_numpy(np.asarray(F)) if is_t else F
         qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
         M = self._last_torch(qt).reshape(3, 4, *lead)  # batch-last: no transpose copies
-        tt = torch.as_tensor(target34, dtype=torch.float64, device=qt.device)
-        ww = torch.as_tensor(weights34, dtype=torch.float64, device=qt.device)
+        tt = torch.tensor(target34, dtype=torch.float64, device=qt.device)
+        ww = torch.tensor(weights34, dtype=torch.float64, device=qt.device)
         tt, ww = _batch_last(tt, len(lead)), _batch_last(ww, len(lead))
         F = ((M - tt).abs_() * ww).sum((0, 1))
         return F if is_t else F.numpy()

@@ -1,0 +1,332 @@
+"""The inverse-kinematics problem: joint vector -> pose error of the end link (Section 4.3).
+
+The fitness is eq. 24 of the HMFOA paper, ``f = f' + lambda f''``, with ``f'`` (eq. 22) the L1
+norm of the 9 rotation entries of ``T* - T`` and ``f''`` (eq. 23) the L1 norm of its 3
+position entries **in millimetres** (``lambda = 1e-2`` per mm, the paper's setting; a robot in
+metres has its position error scaled to mm first).  ``T = FK(q)`` is the end pose
+(:meth:`fofly.robots.Robot.fk`, tested against pytorch-kinematics) and the search box is the
+robot's joint limits.
+
+Targets (``target`` make kwarg, or ``reset(options={"target": T})``):
+
+* a 4x4 rigid transform (checked: finite, last row ``0 0 0 1``, rotation orthonormal with
+  determinant +1 within ``1e-6``; the paper's eq. 25 is printed to 10 decimals), or a stack
+  ``(K, 4, 4)`` of them: then ``evaluate(X)`` takes ``X`` of shape ``(K, ..., dim)`` and
+  ``X[k]`` is scored against target ``k`` (e.g. one independent run per target);
+* ``"random"``: a reachable pose, the FK of a joint vector drawn uniformly within the limits
+  from the env's ``np_random`` (``num_targets`` of them, or one); in this mode every *seeded*
+  ``reset(seed=s)`` draws a new target from ``s``, and ``reset()`` without a seed keeps it.
+
+:meth:`IKProblem.pose_errors` gives the position error (Euclidean, mm) and the orientation
+error (rotation angle of ``R*^T R``, rad) beside the fitness; ``step()`` puts them in ``info``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from ..paper import IK_LAMBDA, IK_TARGET
+from .base import Problem, is_torch
+
+__all__ = ["ORTHONORMAL_TOL", "IKProblem", "check_target", "make_ik", "make_yumi_ik"]
+
+#: Tolerance on ``|R^T R - I|`` and ``|det R - 1|`` when a target is checked.
+ORTHONORMAL_TOL = 1e-6
+
+
+def check_target(T: Any, *, tol: float = ORTHONORMAL_TOL) -> np.ndarray:
+    """``T`` as a float64 rigid transform of shape (4, 4) or (K, 4, 4), or ValueError."""
+    if is_torch(T):
+        T = T.detach().cpu().numpy()
+    try:
+        A = np.array(T, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"target must be a numeric 4x4 array, got {T!r}: {exc}") from None
+    if A.ndim not in (2, 3) or A.shape[-2:] != (4, 4) or (A.ndim == 3 and A.shape[0] == 0):
+        raise ValueError(f"target must have shape (4, 4) or (K, 4, 4), got {A.shape}")
+    S = A.reshape(-1, 4, 4)
+    for k, M in enumerate(S):
+        where = "target" if A.ndim == 2 else f"target[{k}]"
+        if not np.all(np.isfinite(M)):
+            raise ValueError(f"{where} must be finite, got {M.tolist()}")
+        if not np.allclose(M[3], [0.0, 0.0, 0.0, 1.0], rtol=0.0, atol=tol):
+            raise ValueError(
+                f"{where} is not a rigid transform: last row {M[3].tolist()} != [0, 0, 0, 1]"
+            )
+        R = M[:3, :3]
+        err = float(np.abs(R.T @ R - np.eye(3)).max())
+        if err > tol:
+            raise ValueError(
+                f"{where} is not a rigid transform: its rotation is not orthonormal "
+                f"(max |R^T R - I| = {err:.3g} > {tol:g})"
+            )
+        det = float(np.linalg.det(R))
+        if abs(det - 1.0) > tol:
+            raise ValueError(
+                f"{where} is not a rigid transform: det(R) = {det:.6g}, expected +1 (a reflection?)"
+            )
+    return A
+
+
+def _check_lam(lam: Any) -> float:
+    if isinstance(lam, bool) or not isinstance(lam, (int, float, np.floating, np.integer)):
+        raise TypeError(f"lam must be a number, got {lam!r}")
+    if not (math.isfinite(lam) and lam >= 0):
+        raise ValueError(f"lam must be finite and >= 0, got {lam!r}")
+    return float(lam)
+
+
+def _check_count(num_targets: Any) -> int | None:
+    if num_targets is None:
+        return None
+    if isinstance(num_targets, bool) or not isinstance(num_targets, (int, np.integer)):
+        raise TypeError(f"num_targets must be a positive integer or None, got {num_targets!r}")
+    if num_targets < 1:
+        raise ValueError(f"num_targets must be >= 1, got {num_targets}")
+    return int(num_targets)
+
+
+def _check_device(device: Any) -> Any:
+    if device is None:
+        return None
+    import torch
+
+    try:
+        dev = torch.device(device)
+    except (TypeError, RuntimeError) as exc:
+        raise ValueError(f"device must be 'cpu', 'cuda' or a torch.device, got {device!r}") from exc
+    if dev.type == "cuda" and not torch.cuda.is_available():
+        raise ValueError(f"device {device!r} was asked for, but CUDA is not available here")
+    if dev.type not in ("cpu", "cuda"):
+        raise ValueError(f"device must be a CPU or CUDA device, got {device!r}")
+    return dev
+
+
+class IKProblem(Problem):
+    """Inverse kinematics of a serial robot as a box-constrained minimisation (eqs. 22-24).
+
+    Parameters
+    ----------
+    robot:
+        A :class:`fofly.robots.Robot` or a registered robot name (e.g. ``"yumi-left"``).
+    target:
+        A rigid transform (4, 4), a stack (K, 4, 4), or ``"random"`` (see the module doc).
+    lam:
+        The weight of the position error per mm (eq. 24; the paper's 1e-2).
+    seed:
+        Seeds ``np_random`` (hence the first random target); ``None`` for fresh entropy.
+    num_targets:
+        How many random targets to draw (``None``: one, shape (4, 4)).
+    device:
+        ``None`` computes where the input lives (numpy on the CPU); ``"cuda"`` also sends
+        numpy input to the GPU (results come back as numpy).
+    """
+
+    def __init__(
+        self,
+        robot: Any,
+        target: Any = "random",
+        *,
+        lam: float = IK_LAMBDA,
+        seed: int | None = None,
+        num_targets: int | None = None,
+        device: Any = None,
+        name: str | None = None,
+    ) -> None:
+        from ..robots import resolve
+
+        self.robot = resolve(robot)
+        self.lam = _check_lam(lam)
+        self._num_random = _check_count(num_targets)
+        self._device = _check_device(device)
+        random = isinstance(target, str)
+        if random and target != "random":
+            raise ValueError(f"target must be a 4x4 transform or 'random', got {target!r}")
+        if not random and num_targets is not None:
+            raise ValueError("num_targets applies to target='random' only")
+        super().__init__(self.robot.lower, self.robot.upper, name=name or f"IK[{self.robot.name}]")
+        self.random_target = random
+        w = np.ones((3, 4))
+        w[:, 3] = self.lam * self.robot.mm_per_unit
+        w.flags.writeable = False
+        self._weights = w
+        gym.Env.reset(self, seed=seed)  # seeds np_random
+        self.target_joints: np.ndarray | None = None
+        if random:
+            self._draw_target(self._num_random)
+        else:
+            self._set_target(target)
+
+    # -- targets -----------------------------------------------------------------------------
+    @property
+    def target(self) -> np.ndarray:
+        """The desired pose(s), float64 (4, 4) or (K, 4, 4)."""
+        return self._target.copy()
+
+    @property
+    def num_targets(self) -> int | None:
+        """``None`` for one (4, 4) target, else K of a (K, 4, 4) stack."""
+        return None if self._target.ndim == 2 else self._target.shape[0]
+
+    def _set_target(self, T: Any, joints: np.ndarray | None = None) -> None:
+        A = check_target(T)
+        A.flags.writeable = False
+        self._target = A
+        self._target34 = A[..., :3, :]
+        self.target_joints = joints
+        # a drawn target is reached exactly at its joint vector; a given one may not be
+        self.optimum = 0.0 if joints is not None else None
+
+    def _draw_target(self, count: int | None) -> None:
+        q = self.robot.random_joints(self.np_random, () if count is None else count)
+        self._set_target(self.robot.fk(q), joints=q)
+
+    def _apply_options(self, options: dict[str, Any]) -> None:
+        unknown = sorted(set(options) - {"target"})
+        if unknown:
+            raise ValueError(
+                f"{self.name}: unknown reset option(s) {unknown}; accepted: ['target']"
+            )
+        target = options["target"]
+        if isinstance(target, str):
+            if target != "random":
+                raise ValueError(f"target must be a 4x4 transform or 'random', got {target!r}")
+            self._draw_target(self._num_random)
+        else:
+            self._set_target(target)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Clear the counters; a seeded reset of a random-target env draws a new target."""
+        given = bool(options) and "target" in options
+        obs, info = super().reset(seed=seed, options=options)
+        if seed is not None and self.random_target and not given:
+            self._draw_target(self._num_random)
+        return obs, info
+
+    # -- the fitness -------------------------------------------------------------------------
+    def _broadcast_target(self, lead: tuple[int, ...]) -> np.ndarray:
+        T = self._target34
+        if T.ndim == 2:
+            return T
+        K = T.shape[0]
+        if len(lead) == 0 or lead[0] != K:
+            raise ValueError(
+                f"with {K} targets, X must have shape ({K}, ..., {self.dim}) (row k is scored "
+                f"against target k), got shape {(*lead, self.dim)}"
+            )
+        return T.reshape(K, *([1] * (len(lead) - 1)), 3, 4)
+
+    def _on_device(self, X: Any) -> tuple[Any, bool]:
+        if self._device is None or self._device.type == "cpu" or is_torch(X):
+            return X, False
+        import torch
+
+        return torch.as_tensor(X, device=self._device), True
+
+    def _fitness(self, X: Any) -> Any:
+        T = self._broadcast_target(tuple(X.shape[:-1]))
+        Xd, back = self._on_device(X)
+        F = self.robot._kernel.fitness(Xd, T, self._weights)
+        return F.cpu().numpy() if back else F
+
+    def _deltas(self, X: Any) -> Any:
+        """``T* - T`` (top 3 rows) for validated ``X``, position in mm."""
+        T = self._broadcast_target(tuple(X.shape[:-1]))
+        Xd, back = self._on_device(X)
+        M = self.robot._kernel.pose34(Xd)
+        if is_torch(M):
+            import torch
+
+            D = torch.tensor(T, dtype=torch.float64, device=M.device) - M
+            D[..., 3] *= self.robot.mm_per_unit
+            return D.cpu().numpy() if back else D
+        D = T - M
+        D[..., 3] *= self.robot.mm_per_unit
+        return D
+
+    def pose_errors(self, X: Any) -> tuple[Any, Any]:
+        """(position error in mm, orientation error in rad) of each candidate in ``X``.
+
+        Position: ``|p* - p|`` (Euclidean).  Orientation: the angle of ``R*^T R``, computed
+        as ``2 asin(|R* - R|_F / sqrt(8))`` (accurate near 0).  Same library as ``X``; not
+        counted as evaluations.
+        """
+        D = self._deltas(self._validate(X))
+        if is_torch(D):
+            import torch
+
+            pos = torch.linalg.vector_norm(D[..., 3], dim=-1)
+            s = torch.linalg.vector_norm(D[..., :3], dim=(-2, -1)) / math.sqrt(8.0)
+            return pos, 2.0 * torch.asin(torch.clamp(s, max=1.0))
+        pos = np.linalg.norm(D[..., 3], axis=-1)
+        s = np.sqrt(np.sum(D[..., :3] ** 2, axis=(-2, -1))) / math.sqrt(8.0)
+        return pos, 2.0 * np.arcsin(np.minimum(s, 1.0))
+
+    def pose_error_entries(self, q: Any) -> Any:
+        """Table 6 of the paper: the 12 entries of ``T* - T`` for each joint vector, shape
+        ``(..., 12)`` in the order nx ny nz ox oy oz ax ay az px py pz (position in mm)."""
+        D = self._deltas(self._validate(q))
+        D = D.swapaxes(-1, -2) if not is_torch(D) else D.transpose(-1, -2)
+        return D.reshape(*D.shape[:-2], 12)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Evaluate one candidate; ``info`` adds ``position_error`` (mm) and
+        ``orientation_error`` (rad)."""
+        obs, reward, terminated, truncated, info = super().step(action)
+        pos, ang = self.pose_errors(np.asarray(action))
+        info["position_error"] = float(pos)
+        info["orientation_error"] = float(ang)
+        return obs, reward, terminated, truncated, info
+
+
+def make_yumi_ik(
+    *,
+    target: Any = None,
+    lam: float = IK_LAMBDA,
+    seed: int | None = None,
+    num_targets: int | None = None,
+    device: Any = None,
+) -> IKProblem:
+    """``fofly/YuMiIK-v0``: the paper's problem, YuMi left arm and the eq. 25 target."""
+    return IKProblem(
+        "yumi-left",
+        IK_TARGET if target is None else target,
+        lam=lam,
+        seed=seed,
+        num_targets=num_targets,
+        device=device,
+        name="YuMiIK",
+    )
+
+
+def make_ik(
+    *,
+    robot: Any = "yumi-left",
+    urdf: Any = None,
+    end_link: str | None = None,
+    root_link: str | None = None,
+    length_unit: str | None = None,
+    target: Any = "random",
+    lam: float = IK_LAMBDA,
+    seed: int | None = None,
+    num_targets: int | None = None,
+    device: Any = None,
+) -> IKProblem:
+    """``fofly/IK-v0``: any registered robot (``robot=``) or a URDF (``urdf=``, ``end_link=``;
+    ``length_unit`` of the URDF, default metres), a random target unless ``target=`` is given."""
+    if urdf is not None:
+        from ..robots import from_urdf
+
+        if end_link is None:
+            raise ValueError("urdf= needs end_link= (the link whose pose is the target)")
+        unit = "m" if length_unit is None else length_unit
+        robot = from_urdf(urdf, end_link, root_link=root_link, length_unit=unit)
+    elif end_link is not None or root_link is not None or length_unit is not None:
+        raise ValueError("end_link=, root_link= and length_unit= apply to urdf= only")
+    return IKProblem(robot, target, lam=lam, seed=seed, num_targets=num_targets, device=device)
