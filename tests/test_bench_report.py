@@ -167,3 +167,39 @@ def test_plot_of_exact_zeros_draws_them_at_the_floor(tmp_path):
         plot_convergence(sections[0].panels, tmp_path / "g.png", floor=0.0)
     with pytest.raises(ValueError, match="nothing to plot"):
         plot_convergence([], tmp_path / "h.png")
+
+
+def test_verdicts_by_hand():
+    from fofly.bench.reproduction import verdict
+
+    assert verdict(4.8e-4, 4.6e-4) == ("✓", "×1")
+    assert verdict(2.0, 0.25) == ("✓", "×8")
+    assert verdict(28.0, 0.0) == ("✗", "28 vs 0")
+    assert verdict(0.0, 3e-13) == ("≈0", "0 vs 3.000e-13")
+    assert verdict(1e-20, 1e-13) == ("≈0", "1.000e-20 vs 1.000e-13")
+    assert verdict(1e-10, 2e-3) == ("✗", "×5e-08")
+    assert verdict(1.0, None) == ("", "")
+
+
+def test_reproduction_document(tmp_path):
+    from fofly.bench.reproduction import write_reproduction
+
+    recs = []
+    for s in range(2):  # FOA on f1 at the paper's settings: mean 4.6e-4 (paper 4.62e-4)
+        recs.append(_rec(4.6e-4, s, max_iter=1000, curve=np.linspace(1.0, 4.6e-4, 1001)))
+        recs.append(_rec(28.0, s, algorithm="hmfoa", problem="fofly/Rosenbrock-v0", max_iter=1000))
+        recs.append(_rec(5.0, s, algorithm="foa", problem="fofly/ShiftedSphere-v0", max_iter=1000))
+    path = tmp_path / "REPRODUCTION.md"
+    written = write_reproduction(recs, path, threshold=1e-9)
+    assert written[0] == path
+    assert [p.relative_to(tmp_path).as_posix() for p in written[1:]] == [
+        "docs/figures/functions_d30_m60_t1000.png",
+        "docs/figures/shifted_d30_m60_t1000.png",
+    ]
+    text = path.read_text()
+    assert "| f1 Sphere | ✓ ×0.99 | — | — | — | — | — |" in text
+    assert "| f2 Rosenbrock | — | — | — | — | — | ✗ 28 vs 0 |" in text
+    assert "* HMFOA: f2 (28 vs 0, higher)" in text
+    assert "| f1 Sphere | 4.600e-04 → 5 |" in text  # plain -> shifted mean
+    assert "![convergence: Benchmark functions](docs/figures/functions_d30_m60_t1000.png)" in text
+    assert "Of the 2 published means measured here, 1 are within a factor of 10" in text

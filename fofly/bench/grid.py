@@ -398,6 +398,14 @@ def check_grid(grid: Grid) -> None:
                 problems[c.problem] = c.problem.make()
             except (TypeError, ValueError) as exc:
                 raise GridError(f"problem {c.problem.label}: {exc}") from None
+            if getattr(problems[c.problem], "random_target", False) and (
+                c.problem.kwargs.get("seed") is None
+            ):
+                raise GridError(
+                    f"problem {c.problem.label} draws a random target: give it a seed "
+                    f"(e.g. {c.problem.name}:seed=0) so that every run and every worker "
+                    "solves the same target"
+                )
         k = (c.algorithm, c.problem, c.pop_size, c.max_iter)
         if k in seen:
             continue

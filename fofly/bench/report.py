@@ -43,7 +43,25 @@ __all__ = [
 
 TABLE3_STATS = ("Best", "Mean", "Worst", "Std", "SR")
 TABLE4_STATS = ("Best", "Worst", "Mean", "Std", "SR")
-_T6_LABELS = {k: f"{k[0]}_{k[1]}* - {k[0]}_{k[1]}" for k in paper.TABLE6_ENTRIES}
+_T6_LABELS = {
+    **{k: f"{k[0]}_{k[1]}* - {k[0]}_{k[1]}" for k in paper.TABLE6_ENTRIES},
+    **{k: f"{k[0]}_{k[1]}* - {k[0]}_{k[1]} (mm)" for k in ("px", "py", "pz")},
+    "position": "\\|p* - p\\| (mm)",
+    "orientation": "angle(R*ᵀR) (rad)",
+}
+
+
+def _paper_pose(algorithm: str, key: str) -> float | None:
+    """A Table 6 entry of the paper; the norms computed from its entries."""
+    row = paper.TABLE6.get(algorithm)
+    if row is None:
+        return None
+    if key == "position":
+        return math.sqrt(sum(row[k] ** 2 for k in ("px", "py", "pz")))
+    if key == "orientation":
+        s = math.sqrt(sum(row[k] ** 2 for k in paper.TABLE6_ENTRIES[:9])) / math.sqrt(8.0)
+        return 2.0 * math.asin(min(s, 1.0))
+    return row[key]
 
 
 def fmt(v: float | None) -> str:
@@ -237,16 +255,16 @@ def _table4(
 
 
 def _pose_errors(problem: Any, x: Sequence[float]) -> dict[str, float] | None:
-    """Table 6 entries (desired - actual) of joint vector ``x``, if the problem has them."""
-    fn = getattr(problem, "pose_errors", None)
-    if fn is None:
+    """Table 6 entries (desired - actual, position in mm) of joint vector ``x``, plus the
+    position error (mm) and orientation error (rad), if the problem offers them."""
+    entries = getattr(problem, "pose_error_entries", None)
+    if entries is None:
         return None
-    err = fn(np.asarray(x, dtype=np.float64))
-    if isinstance(err, dict):
-        return {
-            k: float(np.asarray(err[k]).reshape(-1)[0]) for k in paper.TABLE6_ENTRIES if k in err
-        }
-    return None
+    q = np.asarray(x, dtype=np.float64)
+    out = dict(zip(paper.TABLE6_ENTRIES, np.asarray(entries(q)).tolist(), strict=True))
+    pos, ang = problem.pose_errors(q)
+    out["position"], out["orientation"] = float(pos), float(ang)
+    return out
 
 
 def _table5_6(slug: str, exp: Experiment, stats: dict[AlgorithmSpec, Stats]) -> list[Table]:
@@ -293,20 +311,19 @@ def _table5_6(slug: str, exp: Experiment, stats: dict[AlgorithmSpec, Stats]) -> 
     if any(e is None for e in errs.values()):
         return [t5]
     rows6, csv6 = [], []
-    for k in paper.TABLE6_ENTRIES:
-        cells, crow = [_T6_LABELS[k] + (" (mm)" if k[0] == "p" else "")], [k]
+    for k in (*paper.TABLE6_ENTRIES, "position", "orientation"):
+        cells, crow = [_T6_LABELS[k]], [k]
         for a in algos:
             v = errs[a][k]  # type: ignore[index]
-            b = (
-                paper.TABLE6.get(display_name(a.name), {}).get(k)
-                if paper_ik and not a.hyper
-                else None
-            )
+            b = _paper_pose(display_name(a.name), k) if paper_ik and not a.hyper else None
             cells.append(fmt(v) + (f" ({fmt(b)})" if b is not None else ""))
             crow += [v, b]
         rows6.append(cells)
         csv6.append(crow)
-    cap6 = "Pose errors of the Table 5 solutions, desired minus actual (T* - T)."
+    cap6 = (
+        "Pose errors of the Table 5 solutions, desired minus actual (T* - T), and their "
+        "position norm and rotation angle (for the paper's, computed from its printed entries)."
+    )
     if paper_ik:
         cap6 += " In parentheses: the paper's Table 6."
     t6 = Table(
