@@ -271,6 +271,8 @@ def _account(res: _Results, bad: dict[str, list[str]], threshold: float) -> list
             line += f" scipy-DE: mean {fmt(de.mean)}, SR {de.sr:.0f}%."
         out.append(line)
         out.append("")
+    if any(v is not None for v in ik.values()):
+        out += _paper_ik_consistency()
     foa = ik.get("foa")
     theta2 = paper.TABLE5["FOA"][1]
     if foa is not None:
@@ -283,6 +285,53 @@ def _account(res: _Results, bad: dict[str, list[str]], threshold: float) -> list
         )
         out.append("")
     return out
+
+
+def _paper_ik_consistency() -> list[str]:
+    """The paper's Table 5 solutions scored at its printed target, and the target's floor."""
+    import numpy as np
+
+    from .. import make
+
+    problem = make("YuMiIK")
+    R = np.array(paper.IK_TARGET)[:3, :3]
+    U, _, Vt = np.linalg.svd(R)
+    floor = float(np.abs(R - U @ Vt).sum())
+    rows = ["| | " + " | ".join(paper.ALGORITHMS) + " |", "|" + " --- |" * 7]
+    f5 = [float(problem.evaluate(np.array(paper.TABLE5[a]))) for a in paper.ALGORITHMS]
+    rows.append("| f of the Table 5 solution | " + " | ".join(fmt(v) for v in f5) + " |")
+    rows.append(
+        "| Table 4 Best | "
+        + " | ".join(fmt(paper.TABLE4[a]["Best"]) for a in paper.ALGORITHMS)
+        + " |"
+    )
+    rows.append(
+        "| Table 4 Worst | "
+        + " | ".join(fmt(paper.TABLE4[a]["Worst"]) for a in paper.ALGORITHMS)
+        + " |"
+    )
+    pairs = list(zip(paper.ALGORITHMS, f5, strict=True))
+    above = [a for a, v in pairs if v > 1.01 * paper.TABLE4[a]["Worst"]]
+    best = [a for a, v in pairs if abs(v / paper.TABLE4[a]["Best"] - 1) <= 0.01]
+    verdict_text = (
+        f"Table 5 is titled the solution of each algorithm's best fitness; it matches "
+        f"Table 4's Best within 1 % for {', '.join(best) or 'none'}, while for "
+        f"{', '.join(above) or 'none'} it even lies above Table 4's Worst."
+    )
+    return [
+        "**The paper's IK numbers, checked against each other.** Eq. 25 is printed to 10 "
+        "decimals, so its rotation is orthonormal only to about 1e-10: the L1 distance "
+        f"from R* to the nearest rotation is {floor:.3g}, a floor under any reachable "
+        "fitness at the printed target (this code's best runs end near it). The paper's "
+        "HMFOA Best of 4.8e-16 must have used the unrounded target; SR's 1e-9 leaves a "
+        "margin of less than 10× above the floor. Scored here at the printed target, the "
+        "paper's Table 5 solutions give:",
+        "",
+        *rows,
+        "",
+        verdict_text,
+        "",
+    ]
 
 
 def _same_runs(a: Stats, b: Stats) -> bool:
