@@ -15,7 +15,10 @@ parameters are plain data.
 * Seeds follow :func:`fofly._seeding.run_generators`: one ``Generator`` per run, so batched
   runs equal the same seeds run one at a time.
 * ``nit`` counts completed iterations (the initialisation is iteration 0 and is not counted);
-  ``stop`` is true once ``nit == max_iter``.
+  ``stop`` is true once ``nit == max_iter``.  ``initialized`` turns true once the
+  initialisation is told: by default after the first ``tell``; a subclass whose
+  initialisation takes several asks sets ``_init_tells`` (e.g. LGMS-FOA: incumbent, then
+  generation 0).
 * ``state_dict()`` / ``load_state_dict()`` hold plain arrays, numbers and the generators'
   ``bit_generator.state`` dicts (no pickle): a restored run continues identically.
 
@@ -84,6 +87,8 @@ class Algorithm:
     min_pop_size: ClassVar[int] = 1
     #: default population (the paper's benchmark setting)
     default_pop_size: ClassVar[int] = 60
+    #: number of tells that make up the initialisation (iteration 0); may be set per instance
+    _init_tells: int = 1
 
     def __init__(
         self,
@@ -117,9 +122,11 @@ class Algorithm:
         self._check_params(self.params)
         self._rngs = run_generators(seed, runs)
         self.nit = 0
+        self._ntold = 0
         self._nfev = np.zeros(self._R, dtype=np.int64)
         self._best_x = np.full((self._R, self.dim), np.nan)
         self._best_f = np.full(self._R, np.inf)
+        self._arange = np.arange(self._R)
         self._pending: np.ndarray | None = None
         self._init_state()
 
@@ -174,18 +181,31 @@ class Algorithm:
             raise ValueError(
                 f"F must have shape {self._shape(P.shape[:2])}, got {self._shape(F.shape)}"
             )
-        if not np.array_equal(X, P):
+        if X.tobytes() != P.tobytes() and not np.array_equal(X, P):  # fast path: same bytes
             raise ValueError("X differs from the candidates returned by the last ask()")
-        if np.isnan(F).any():
+        if P.shape[1] == 1:
+            fk, xk = F[:, 0], P[:, 0]
+        else:
+            k = F.argmin(axis=1)  # a NaN, if any, is the argmin
+            fk = F[self._arange, k]
+            xk = P[self._arange, k]
+        if np.isnan(fk).any():
             raise ValueError("F contains NaN; every fitness must be a number")
         self._pending = None
         self._nfev += F.shape[1]
-        k = F.argmin(axis=1)
-        fk = F[np.arange(self._R), k]
         better = fk < self._best_f
-        self._best_f[better] = fk[better]
-        self._best_x[better] = P[better, k[better]]
+        np.copyto(self._best_f, fk, where=better)
+        np.copyto(self._best_x, xk, where=better[:, None])
         self._tell(P, F)
+        self._ntold += 1
+
+    @property
+    def initialized(self) -> bool:
+        """True once the initialisation (iteration 0) has been told."""
+        return self.nit > 0 or self._ntold >= self._init_tells
+
+    def close(self) -> None:
+        """Release resources (worker threads, ...); a no-op unless a subclass holds some."""
 
     def _shape(self, shape: tuple[int, ...]) -> tuple[int, ...]:
         return tuple(shape) if self.runs is not None else tuple(shape[1:])
@@ -214,13 +234,33 @@ class Algorithm:
         """Stack ``fn(rng)`` over the runs' generators: one call per run, shape (R, ...)."""
         return np.stack([fn(g) for g in self._rngs])
 
+    def _random(self, *shape: int) -> np.ndarray:
+        """``U(0, 1)`` numbers of shape ``(R, *shape)``: one ``random(out=...)`` call per run.
+
+        Equals ``self._draw(lambda g: g.random(shape))`` without the extra copy.
+        """
+        out = np.empty((self._R, *shape))
+        for g, o in zip(self._rngs, out, strict=True):
+            g.random(out=o)
+        return out
+
     # -- checkpointing ---------------------------------------------------------------------
+    def _settings(self) -> dict[str, Any]:
+        return {
+            "dim": self.dim,
+            "pop_size": self.pop_size,
+            "max_iter": self.max_iter,
+            "params": _copy(self.params),
+        }
+
     def state_dict(self) -> dict[str, Any]:
         """The full state as plain arrays, numbers and generator-state dicts (no pickle)."""
         state = {k: _copy(getattr(self, k)) for k in self._state_keys}
         return {
             "algorithm": self.name or type(self).__name__,
+            "settings": self._settings(),
             "nit": self.nit,
+            "ntold": self._ntold,
             "nfev": self._nfev.copy(),
             "best_x": self._best_x.copy(),
             "best_f": self._best_f.copy(),
@@ -239,10 +279,17 @@ class Algorithm:
                 f"state_dict holds {np.shape(sd['best_x'])} best_x, this instance "
                 f"expects {self._best_x.shape} (runs x dim must match)"
             )
+        saved = sd.get("settings")
+        if saved is not None and _copy(saved) != self._settings():
+            raise ValueError(
+                f"state_dict was saved with settings {saved}, this instance has "
+                f"{self._settings()}; build the algorithm with the same settings"
+            )
         missing = set(self._state_keys) - set(sd["state"])
         if missing:
             raise ValueError(f"state_dict lacks state entries {sorted(missing)}")
         self.nit = int(sd["nit"])
+        self._ntold = int(sd.get("ntold", 0))
         self._nfev = np.array(sd["nfev"], dtype=np.int64)
         self._best_x = np.array(sd["best_x"], dtype=np.float64)
         self._best_f = np.array(sd["best_f"], dtype=np.float64)
@@ -253,11 +300,23 @@ class Algorithm:
             setattr(self, k, _copy(sd["state"][k]))
 
 
+def _choice(name: str, value: Any, allowed: tuple[Any, ...]) -> Any:
+    """Check a categorical hyper-parameter: ``ValueError`` naming the value and the options."""
+    if isinstance(value, str) and value in allowed:
+        return value
+    raise ValueError(f"{name} must be one of {allowed}, got {value!r}")
+
+
 def _copy(v: Any) -> Any:
+    """A deep copy of plain state data (arrays, numbers, and lists/tuples/dicts of them)."""
     if isinstance(v, np.ndarray):
         return v.copy()
     if isinstance(v, np.generic):
         return v.item()
+    if isinstance(v, (list, tuple)):
+        return type(v)(_copy(x) for x in v)
+    if isinstance(v, dict):
+        return {k: _copy(x) for k, x in v.items()}
     return v
 
 
