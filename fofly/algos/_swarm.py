@@ -1,0 +1,120 @@
+"""The swarm-location machinery shared by FOA, IFOA and SFOA (spec §2, §5, §6).
+
+One swarm location ``(X_axis, Y_axis)`` per run; every generation ``m`` flies step around it,
+``S = 1 / Dist`` (SFOA: with a quadrant sign) is the decision vector, and the swarm moves to
+the generation's best fly when it improves strictly on ``f*`` ("vision").  Generation 0 (the
+initial one) moves the swarm unconditionally and is iteration 0; generations 1..T are the
+iterations, so a run costs ``m (T + 1)`` evaluations (spec §9).
+
+Each generation draws its random numbers with one generator call per run.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ._bounds import check_bound, clip, rule21
+from .base import Algorithm
+
+__all__ = ["SwarmFOA"]
+
+_TINY = np.finfo(np.float64).tiny  # guards Dist = 0 (spec §2)
+
+
+def _dist(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """``max(sqrt(X^2 + Y^2), tiny)`` elementwise, in one new array."""
+    d = np.multiply(X, X)
+    d += Y * Y
+    np.sqrt(d, out=d)
+    return np.maximum(d, _TINY, out=d)
+
+
+def _check_zone(zone: Any) -> tuple[float, float]:
+    try:
+        a, b = (float(v) for v in zone)
+    except (TypeError, ValueError):
+        raise ValueError(f"zone must be a pair (low, high), got {zone!r}") from None
+    if not (np.isfinite(a) and np.isfinite(b) and a < b):
+        raise ValueError(f"zone must be finite with low < high, got {zone!r}")
+    return (a, b)
+
+
+def _check_positive(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise ValueError(f"{name} must be a positive number, got {value!r}")
+    if not (np.isfinite(value) and value > 0):
+        raise ValueError(f"{name} must be a positive finite number, got {value!r}")
+    return float(value)
+
+
+class SwarmFOA(Algorithm):
+    """Base of the FOA family (not registered): Pan's swarm location, smell and vision.
+
+    Subclasses may override :meth:`_step_widths` (the step half-width of each fly) and
+    :meth:`_smell` (the decision vector from the flies' coordinates).
+    """
+
+    defaults: ClassVar[dict[str, Any]] = {"bound": "clip", "zone": (0.0, 10.0), "h": 1.0}
+    _state_keys = ("_xa", "_ya", "_fstar", "_gen", "_xi", "_yi")
+
+    def _check_params(self, params: dict[str, Any]) -> None:
+        params["bound"] = check_bound(params["bound"])
+        params["zone"] = _check_zone(params["zone"])
+        params["h"] = _check_positive("h", params["h"])
+
+    def _step_widths(self) -> np.ndarray:
+        """Step half-width per fly, shape (m, 1): FOA's U(-h, h) for every fly."""
+        return np.full((self.pop_size, 1), self.params["h"])
+
+    def _smell(self, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+        """FOA's smell-concentration judgement value S = 1 / Dist (elementwise)."""
+        return np.divide(1.0, _dist(X, Y), out=np.empty_like(X))
+
+    def _shared_step(self) -> bool:
+        return False
+
+    def _init_state(self) -> None:
+        a, b = self.params["zone"]
+        zone = self._draw(lambda g: g.uniform(a, b, (2, self.dim)))  # (R, 2, D)
+        self._xa = zone[:, 0].copy()
+        self._ya = zone[:, 1].copy()
+        self._fstar = np.full(self._R, np.inf)
+        self._gen = 0  # index of the generation asked next (0 = the initial one)
+        self._xi: np.ndarray | None = None  # the pending generation's fly coordinates
+        self._yi: np.ndarray | None = None
+        self._widths = self._step_widths()
+
+    def _ask(self) -> np.ndarray:
+        m, D = self.pop_size, self.dim
+        ns = 1 if self._shared_step() else D  # one scalar per fly, or one per dimension
+        nb = m * D if self.params["bound"] == "rule21" else 0
+        u = self._random(2 * m * ns + nb)  # one generator call per run
+        steps = u[:, : 2 * m * ns].reshape(self._R, 2, m, ns)
+        steps *= 2.0
+        steps -= 1.0  # U(-1, 1)
+        steps *= self._widths
+        self._xi = self._xa[:, None, :] + steps[:, 0]
+        self._yi = self._ya[:, None, :] + steps[:, 1]
+        S = self._smell(self._xi, self._yi)
+        if nb:
+            return rule21(S, self.lower, self.upper, u[:, 2 * m * ns :].reshape(S.shape))
+        return clip(S, self.lower, self.upper, out=S)
+
+    def _tell(self, X: np.ndarray, F: np.ndarray) -> None:
+        r = np.arange(self._R)
+        b = F.argmin(axis=1)
+        fb = F[r, b]
+        move = fb < self._fstar if self._gen > 0 else np.ones(self._R, dtype=bool)
+        self._xa[move] = self._xi[move, b[move]]
+        self._ya[move] = self._yi[move, b[move]]
+        self._fstar[move] = fb[move]
+        self._xi = self._yi = None
+        if self._gen > 0:
+            self.nit += 1
+        self._gen += 1
+
+    def load_state_dict(self, sd: dict[str, Any]) -> None:
+        super().load_state_dict(sd)
+        self._widths = self._step_widths()

@@ -1,0 +1,59 @@
+"""IFOA: Wang, Shi, Liu, Expert Syst. Appl. 42(9) (2015) 4310-4323.  [RECON, low confidence]
+
+Spec §5.  The original paper was not available; the only description is the seed's: "50 %
+of the individuals in a swarm fly toward the local optimal solution, and the others fly
+randomly; the perturbation amplification factor omega is 0.3".
+
+[RECON] FOA exactly as :mod:`fofly.algos.foa` (init zone ``[0, 10]``, ``S = 1 / Dist``,
+generation-synchronous strict vision, bound rule), except the osphresis step:
+
+* local flies (``i = 1 .. floor(local * m)``): ``X_i = X_axis + omega * h * U(-1, 1)^D``
+  (and Y alike): they search close to the swarm location, read as the "local optimal
+  solution" [INTERP];
+* the other flies: ``X_i = X_axis + h * U(-1, 1)^D``, FOA's ordinary random flight [INTERP].
+
+[INTERP] ``omega`` is read as a factor on the ordinary step, so the step half-width ``h``
+(default 1) scales both kinds of fly.  With ``h = 1`` this reconstruction drifts *slower*
+than FOA and does not reproduce the seed's IFOA row (f1 ~ 6e-4 vs the seed's 1.4e-4); the
+seed's magnitudes need roughly ``h = 2`` (spec §5, §10.5).  Either choice is a
+reconstruction.
+
+Evaluations: ``m (T + 1)``.
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ._swarm import SwarmFOA, _check_positive
+
+__all__ = ["IFOA"]
+
+
+class IFOA(SwarmFOA):
+    """IFOA, reconstructed (spec §5); ``omega``, ``local``, ``h``, ``bound``, ``zone``."""
+
+    name: ClassVar[str] = "ifoa"
+    defaults: ClassVar[dict[str, Any]] = {
+        "bound": "clip",
+        "omega": 0.3,
+        "local": 0.5,
+        "zone": (0.0, 10.0),
+        "h": 1.0,
+    }
+
+    def _check_params(self, params: dict[str, Any]) -> None:
+        super()._check_params(params)
+        params["omega"] = _check_positive("omega", params["omega"])
+        local = params["local"]
+        if isinstance(local, bool) or not isinstance(local, (int, float)) or not 0 <= local <= 1:
+            raise ValueError(f"local must be a fraction in [0, 1], got {local!r}")
+        params["local"] = float(local)
+
+    def _step_widths(self) -> np.ndarray:
+        h, m = self.params["h"], self.pop_size
+        w = np.full((m, 1), h)
+        w[: int(np.floor(self.params["local"] * m))] *= self.params["omega"]
+        return w
