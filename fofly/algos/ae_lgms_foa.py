@@ -1,0 +1,115 @@
+"""AE-LGMS-FOA: Darvish & Ebrahimzadeh, IEEE Trans. Antennas Propag. 66(4) (2018) 1756-1766.
+
+Spec §4.  [RECON]: only the abstract was available ("a new search engine to enhance the
+efficiency ... during high-dimensional problems"); "AE" = average engine.  Parameters (seed
+§4.1): ``p = 0.005``, ``omega0 = 1``, ``n = 10``, and 80 % of the best population builds
+``X_Av``.  The reconstruction below matches the seed's Table 3 on all eight functions within
+a factor of about 3 [NUM].
+
+* [INTERP] ``p`` is LGMS's start scale renamed; ``n`` is the exponent of a new schedule
+  replacing ``alpha^t``.
+* Start (as LGMS-FOA, incumbent): ``X_axis = bound(p * (L + (U - L) * r))``, ``f* = f(X_axis)``.
+* [RECON] generation ``t = 0 .. T``: ``omega_t = omega0 * (1 - t / T)^n`` (``omega_T = 0``);
+  flies ``X_i = bound(X_axis + omega_t * (L + (U - L) * r_i))``; then the average engine:
+  ``X_Av`` = mean of the ``k = round(elite * flies)`` best flies (48 for m = 60), evaluated
+  as one extra candidate (a second ask of one point per run); the generation's candidate is
+  the best fly if ``F_best <= F_Av``, else ``X_Av``; it replaces the incumbent if strictly
+  better than ``f*``.
+* ``X_Av`` is a mean of in-box points, hence in the box; a clip guards round-off only.
+* ``match_budget=True`` generates ``m - 1`` flies so that a generation costs exactly ``m``
+  evaluations (the spec's budget-matched variant); default ``False`` (``m`` flies + ``X_Av``).
+* ``start="best-fly"`` (as LGMS-FOA's option) is offered for symmetry [INTERP].
+
+Evaluations: ``1 + (m + 1)(T + 1)`` (``1 + m (T + 1)`` with ``match_budget=True``).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ._bounds import clip
+from ._swarm import _check_positive
+from .lgms_foa import IncumbentSwarm
+
+__all__ = ["AELGMSFOA"]
+
+
+class AELGMSFOA(IncumbentSwarm):
+    """AE-LGMS-FOA, reconstructed (spec §4); ``p``, ``omega0``, ``n``, ``elite``, ..."""
+
+    name: ClassVar[str] = "ae-lgms-foa"
+    defaults: ClassVar[dict[str, Any]] = {
+        "p": 0.005,
+        "omega0": 1.0,
+        "n": 10.0,
+        "elite": 0.8,
+        "bound": "clip",
+        "start": "incumbent",
+        "match_budget": False,
+    }
+    _scale_param: ClassVar[str] = "p"
+    _state_keys = (*IncumbentSwarm._state_keys, "_gx", "_gf", "_avg")
+
+    def _check_params(self, params: dict[str, Any]) -> None:
+        super()._check_params(params)
+        params["n"] = _check_positive("n", params["n"])
+        elite = params["elite"]
+        if isinstance(elite, bool) or not isinstance(elite, (int, float)) or not 0 < elite <= 1:
+            raise ValueError(f"elite must be a fraction in (0, 1], got {elite!r}")
+        params["elite"] = float(elite)
+        if not isinstance(params["match_budget"], bool):
+            raise ValueError(f"match_budget must be True or False, got {params['match_budget']!r}")
+        if params["match_budget"] and self.pop_size < 2:
+            raise ValueError("match_budget=True needs pop_size >= 2 (m - 1 flies + X_Av)")
+
+    def _init_state(self) -> None:
+        super()._init_state()
+        self._nflies = self.pop_size - 1 if self.params["match_budget"] else self.pop_size
+        self._k = max(1, round(self.params["elite"] * self._nflies))
+        self._gx: np.ndarray | None = None  # the pending generation's best fly (R, D)
+        self._gf: np.ndarray | None = None  # ... and its value (R,)
+        self._avg: np.ndarray | None = None  # the pending X_Av (R, D)
+
+    def _init_tells_for(self, incumbent: bool) -> int:
+        return 3 if incumbent else 2  # (start,) flies of generation 0, X_Av of generation 0
+
+    def load_state_dict(self, sd: dict[str, Any]) -> None:
+        super().load_state_dict(sd)
+        self._nflies = self.pop_size - 1 if self.params["match_budget"] else self.pop_size
+        self._k = max(1, round(self.params["elite"] * self._nflies))
+
+    def _omega(self, t: int) -> float:
+        """``omega_t = omega0 * (1 - t / T)^n`` [RECON]."""
+        return self.params["omega0"] * (1.0 - t / self.max_iter) ** self.params["n"]
+
+    def _ask(self) -> np.ndarray:
+        if self._phase == "average":
+            return self._avg[:, None, :]
+        if self._phase == "start":
+            return super()._ask()
+        return self._flies(self._nflies)
+
+    def _tell(self, X: np.ndarray, F: np.ndarray) -> None:
+        if self._phase == "start":
+            super()._tell(X, F)
+            return
+        r = np.arange(self._R)
+        if self._phase == "flies":
+            order = np.argsort(F, axis=1, kind="stable")
+            best = order[:, 0]
+            self._gx = X[r, best].copy()
+            self._gf = F[r, best].copy()
+            elite = np.take_along_axis(X, order[:, : self._k, None], axis=1)
+            self._avg = clip(elite.mean(axis=1), self.lower, self.upper)
+            self._phase = "average"
+            return
+        # the average engine's point has been evaluated: pick the generation's candidate
+        fav = F[:, 0]
+        use_fly = self._gf <= fav
+        cand = np.where(use_fly[:, None], self._gx, X[:, 0])
+        fc = np.where(use_fly, self._gf, fav)
+        self._accept(cand[:, None, :], fc[:, None])
+        self._gx = self._gf = self._avg = None
+        self._end_generation()

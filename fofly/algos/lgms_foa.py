@@ -1,0 +1,156 @@
+"""LGMS-FOA: Shan, Cao, Dong, Math. Probl. Eng. 2013, Article ID 108768.
+
+Spec §3.  "Linear generation mechanism of candidate solution": the decision vector is the
+fly's position itself (``S = X``), no Y axis, no distance.  Parameters (seed §4.1):
+``omega0 = 1``, ``alpha = 0.95``, ``n = 0.005``.
+
+* Initialisation: ``X_axis = n * (L + (U - L) * r)``, ``r ~ U(0, 1)^D``; with
+  ``start="incumbent"`` (default) it is evaluated and kept as the incumbent ``f*``.
+* Generation ``t = 0 .. T``: ``omega_t = omega0 * alpha^t``;
+  ``X_i = bound(X_axis + omega_t * (L + (U - L) * r_i))``, ``F_i = f(X_i)``;
+  ``b = argmin F``; if ``F_b < f*`` (strict) the swarm moves to fly b.
+
+Choices, each labelled:
+
+* [NUM] the exponent of alpha is the iteration index t (LGMSFOA.m uses the evaluation count,
+  which collapses omega after one generation and does not match the seed).
+* [NUM] ``start="incumbent"`` keeps the near-origin start as the incumbent and reproduces the
+  seed's numbers; ``start="best-fly"`` is LGMSFOA.m's: the start point is not evaluated and
+  the swarm jumps unconditionally to the best fly of generation 0 [INTERP: no evaluation of
+  the start point, so that mode costs ``m (T + 1)``].
+* [INTERP] per-dimension ``r`` (LGMSFOA.m draws one scalar).
+* [INTERP] the original has no bounds: ``bound="clip"`` (default) or ``"rule21"`` (eq. 21),
+  applied to the flies and, [INTERP], to the start point (which lies outside a box that
+  does not contain the origin region ``n * [L, U]``).
+
+Evaluations: ``1 + m (T + 1)`` with the incumbent start (the incumbent and generation 0 are
+iteration 0).
+"""
+
+from __future__ import annotations
+
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ._bounds import check_bound, clip, rule21
+from ._swarm import _check_positive
+from .base import Algorithm, _choice
+
+__all__ = ["LGMSFOA", "STARTS", "IncumbentSwarm"]
+
+STARTS = ("incumbent", "best-fly")
+
+
+class IncumbentSwarm(Algorithm):
+    """Shared machinery of LGMS-FOA and AE-LGMS-FOA (not registered).
+
+    State: the swarm location ``X_axis`` (the incumbent) and its value ``f*`` per run, the
+    index of the next generation, and the pending generation while it is being evaluated.
+    Subclasses define :meth:`_omega` and the name of the start-scale parameter.
+    """
+
+    _scale_param: ClassVar[str] = "n"
+    _state_keys = ("_xa", "_fstar", "_gen", "_phase")
+
+    def _check_params(self, params: dict[str, Any]) -> None:
+        params["bound"] = check_bound(params["bound"])
+        _choice("start", params["start"], STARTS)
+        params[self._scale_param] = _check_positive(self._scale_param, params[self._scale_param])
+        params["omega0"] = _check_positive("omega0", params["omega0"])
+
+    def _omega(self, t: int) -> float:
+        raise NotImplementedError
+
+    def _init_state(self) -> None:
+        incumbent = self.params["start"] == "incumbent"
+        self._init_tells = self._init_tells_for(incumbent)
+        self._xa = np.zeros((self._R, self.dim))
+        self._fstar = np.full(self._R, np.inf)
+        # _gen = -1: the start point is asked next; then generations 0..T
+        self._gen = -1
+        self._phase = "start"
+
+    def _init_tells_for(self, incumbent: bool) -> int:
+        return 2 if incumbent else 1
+
+    def _bound(self, X: np.ndarray, u: np.ndarray | None) -> np.ndarray:
+        if u is None:
+            return clip(X, self.lower, self.upper, out=X)
+        return rule21(X, self.lower, self.upper, u.reshape(X.shape))
+
+    def _start_point(self) -> np.ndarray:
+        """``X_axis = scale * (L + (U - L) * r)``, bounded: shape (R, D)."""
+        D = self.dim
+        u = self._random(2 * D if self.params["bound"] == "rule21" else D)
+        X = self.params[self._scale_param] * (self.lower + (self.upper - self.lower) * u[:, :D])
+        return self._bound(X, u[:, D:] if u.shape[1] > D else None)
+
+    def _flies(self, k: int) -> np.ndarray:
+        """Generation ``self._gen``: k flies ``bound(X_axis + omega_t (L + (U - L) r))``."""
+        D = self.dim
+        rule = self.params["bound"] == "rule21"
+        u = self._random(2 * k * D if rule else k * D)
+        r = u[:, : k * D].reshape(self._R, k, D)
+        r *= self.upper - self.lower
+        r += self.lower
+        r *= self._omega(self._gen)
+        r += self._xa[:, None, :]
+        return self._bound(r, u[:, k * D :] if rule else None)
+
+    def _ask(self) -> np.ndarray:
+        if self._phase == "start":
+            self._xa = self._start_point()
+            if self.params["start"] == "incumbent":
+                return self._xa[:, None, :]
+            self._phase, self._gen = "flies", 0  # best-fly start: the point is not evaluated
+        return self._flies(self.pop_size)
+
+    def _accept(self, X: np.ndarray, F: np.ndarray) -> None:
+        """Vision: move to the best of ``X`` (R, n, D) if it is strictly better than f*."""
+        r = np.arange(self._R)
+        b = F.argmin(axis=1)
+        fb = F[r, b]
+        if self._gen == 0 and self.params["start"] == "best-fly":
+            move = np.ones(self._R, dtype=bool)
+        else:
+            move = fb < self._fstar
+        self._xa[move] = X[move, b[move]]
+        self._fstar[move] = fb[move]
+
+    def _end_generation(self) -> None:
+        if self._gen > 0:
+            self.nit += 1
+        self._gen += 1
+        self._phase = "flies"
+
+    def _tell(self, X: np.ndarray, F: np.ndarray) -> None:
+        if self._phase == "start":  # the incumbent start point
+            self._fstar = F[:, 0].copy()
+            self._phase, self._gen = "flies", 0
+            return
+        self._accept(X, F)
+        self._end_generation()
+
+
+class LGMSFOA(IncumbentSwarm):
+    """LGMS-FOA (spec §3); ``omega0``, ``alpha``, ``n``, ``bound``, ``start``."""
+
+    name: ClassVar[str] = "lgms-foa"
+    defaults: ClassVar[dict[str, Any]] = {
+        "omega0": 1.0,
+        "alpha": 0.95,
+        "n": 0.005,
+        "bound": "clip",
+        "start": "incumbent",
+    }
+
+    def _check_params(self, params: dict[str, Any]) -> None:
+        super()._check_params(params)
+        params["alpha"] = _check_positive("alpha", params["alpha"])
+        if params["alpha"] >= 1:
+            raise ValueError(f"alpha must be in (0, 1) (a decay), got {params['alpha']!r}")
+
+    def _omega(self, t: int) -> float:
+        """``omega_t = omega0 * alpha^t`` (t = the iteration index)."""
+        return self.params["omega0"] * self.params["alpha"] ** t
