@@ -1,0 +1,250 @@
+"""HMFOA: hybrid mutation FOA, Shi et al., Math. Probl. Eng. 2020 (the seed paper), §3.
+
+Spec §7.  State per run: the personal bests ``Pb_1..Pb_m`` with their values and the index
+``g`` of the global best.  Parameters: ``m`` and ``T`` only (``omega`` is a schedule).
+
+* Step 1 (iteration 0): ``X_i = L + r_i * (U - L)``; ``Pb_i = X_i``; ``g = argmin``.
+* Eq. 18: ``omega(t) = (1 + cos(pi (t - 1) / T)) / 2``, ``t = 1 .. T``.
+* Steps 2-5, fly ``i = 1 .. m`` one after another; ``r1 != r2`` uniform from
+  ``{1..m} \\ {i, g}`` (just ``\\ {i}`` when ``i = g``), ``Delta = omega (Pb_r1 - Pb_r2)``:
+
+  - eq. 15: ``rand1 < 1 - omega`` -> eq. 16 (``X'``), else eq. 17 (``X''``);
+  - eq. 16: ``rand2 < 0.5``: ``X = Pb_g + Delta``; else ``X = Pb_g * rand3 + Delta``;
+  - eq. 17: ``rand4 < 0.5``: ``X = Pb_i + Delta``; else ``X = L + rand5 * (U - L)``;
+  - eq. 21 (``rule21``, per component with its own ``rand6``); ``F = f(X)``;
+  - eqs. 19-20, immediately: ``F <= f(Pb_g)`` -> ``g = i``; ``F <= f(Pb_i)`` -> ``Pb_i = X``
+    (a ``Pb_g`` update always updates ``Pb_i`` too, so ``g`` is held as an index; on a tie
+    the latest fly takes ``g``).
+
+``update="realtime"`` (default) is the paper's per-fly update: ``ask()`` hands out one fly
+per run (shape ``(runs, 1, dim)``), vectorised over runs, and the next fly sees the new
+bests.  ``update="generation"`` is a generation-synchronous variant (named as such, not the
+paper's): all m flies are generated from the bests at the start of the iteration and
+eqs. 19-20 are applied afterwards in fly order.
+
+Choices, each labelled:
+
+* [INTERP] ``rand5`` is a D-vector (a scalar would put every restart on the diagonal L->U);
+  ``rand3`` is a D-vector by default (``rand3="scalar"`` is the alternative; both contract
+  towards 0).  The paper lists "rand1, rand2, rand3, rand4 and rand6" and omits rand5.
+* [INTERP] Step 1's ``g`` is the first minimiser.
+* ``bound="rule21"`` (eq. 21, the paper's) by default; ``"clip"`` is an option.  A final
+  clip guards floating-point round-off only.
+* Randomness: all uniforms an iteration needs are drawn per run at its start, in one call
+  (per fly: rand1, rand2, rand4, two for r1/r2, one D-vector serving as rand3 or rand5 --
+  the two cases exclude each other -- and the D rand6 of eq. 21).  ``r1, r2`` are mapped at
+  use time, with ``g`` as it is then: ``a = floor(u1 K)``, ``b = floor(u2 (K - 1))``,
+  ``b += (b >= a)`` over the ``K`` allowed indices in increasing order, so the pair is
+  exactly uniform with a real-time ``g``.
+
+Evaluations: ``m (T + 1)``; needs ``m >= 4``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar
+
+import numpy as np
+
+from ._bounds import check_bound, clip, rule21
+from .base import Algorithm, _choice
+
+__all__ = ["HMFOA"]
+
+UPDATES = ("realtime", "generation")
+RAND3 = ("vector", "scalar")
+_TABLE_LIMIT = 4_000_000  # entries of the (i, g, position) -> index table (m <= 158)
+
+
+def _index_table(m: int) -> np.ndarray:
+    """``tab[i, g, p]``: for ``p < m - 1`` the p-th smallest index of ``{0..m-1} \\ {i, g}``
+    (``m - 2`` entries when ``i != g``, ``m - 1`` when ``i == g``; padded), then ``g`` at
+    ``p = m - 1`` and ``i`` at ``p = m`` (the base vector of eqs. 16-17).
+    """
+    i = np.arange(m)[:, None, None]
+    g = np.arange(m)[None, :, None]
+    p = np.arange(m - 1)[None, None, :]
+    idx = _map_allowed(p, i, g, m)
+    tab = np.empty((m, m, m + 1), dtype=np.int32)
+    tab[..., : m - 1] = np.minimum(idx, m - 1)
+    tab[..., m - 1] = np.broadcast_to(g[..., 0], (m, m))
+    tab[..., m] = np.broadcast_to(i[..., 0], (m, m))
+    return tab
+
+
+def _map_allowed(pos: np.ndarray, i: Any, g: Any, m: int) -> np.ndarray:
+    """The index at position ``pos`` of ``{0..m-1} \\ {i, g}`` (broadcasting)."""
+    e1 = np.minimum(i, g)
+    e2 = np.where(i == g, m, np.maximum(i, g))
+    idx = pos + (pos >= e1)
+    return idx + (idx >= e2)
+
+
+class HMFOA(Algorithm):
+    """HMFOA (spec §7, the seed's §3); ``update``, ``rand3``, ``bound``."""
+
+    name: ClassVar[str] = "hmfoa"
+    defaults: ClassVar[dict[str, Any]] = {
+        "bound": "rule21",
+        "update": "realtime",
+        "rand3": "vector",
+    }
+    min_pop_size: ClassVar[int] = 4
+    _state_keys = ("_pb", "_pbf", "_g", "_fg", "_t", "_i", "_u")
+
+    def _check_params(self, params: dict[str, Any]) -> None:
+        params["bound"] = check_bound(params["bound"])
+        _choice("update", params["update"], UPDATES)
+        _choice("rand3", params["rand3"], RAND3)
+
+    # -- set-up ----------------------------------------------------------------------
+    def _init_state(self) -> None:
+        R, m, D = self._R, self.pop_size, self.dim
+        self._pb = np.zeros((R, m, D))  # personal bests
+        self._pbf = np.full((R, m), np.inf)
+        self._g = np.zeros(R, dtype=np.intp)  # index of the global best
+        self._fg = np.full(R, np.inf)
+        self._t = 0  # 0: Step 1 pending; then the iteration in progress, 1..T
+        self._i = 0  # next fly of the iteration
+        self._u: np.ndarray | None = None  # this iteration's uniforms, (m, R, K)
+        self._n3 = D if self.params["rand3"] == "vector" else 1  # width of rand3
+        self._rule21 = self.params["bound"] == "rule21"
+        self._ar = np.arange(R)
+        self._off = (self._ar * m).astype(np.int32 if R * m < 2**31 else np.intp)
+        self._tab = _index_table(m) if m * m * (m + 1) <= _TABLE_LIMIT else None
+        self._width = self.upper - self.lower
+
+    def load_state_dict(self, sd: dict[str, Any]) -> None:
+        super().load_state_dict(sd)
+        self._g = np.asarray(self._g, dtype=np.intp)
+        if self._u is not None:
+            self._derive()
+
+    @staticmethod
+    def omega(t: int, T: int) -> float:
+        """Eq. 18: ``(1 + cos(pi (t - 1) / T)) / 2``."""
+        return (1.0 + math.cos(math.pi * (t - 1) / T)) / 2.0
+
+    # -- the iteration's random numbers ----------------------------------------------
+    def _start_iteration(self) -> None:
+        """Draw every uniform of the iteration: one call per run, (m, R, K) afterwards.
+
+        Per fly: rand1, rand2, rand4, u_r1, u_r2, one D-vector ``v`` and, for rule21, the
+        D rand6.  ``v`` is rand3 when eq. 16's second case is taken and rand5 when eq. 17's
+        second case is taken; the two cases exclude each other, so each fly that needs one
+        of them gets a fresh vector.
+        """
+        m, D = self.pop_size, self.dim
+        K = 5 + D + (D if self._rule21 else 0)
+        self._u = np.ascontiguousarray(self._random(m, K).transpose(1, 0, 2))  # (m, R, K)
+        self._derive()
+
+    def _derive(self) -> None:
+        """Everything the iteration needs that does not depend on the evolving bests."""
+        m, R, D = self.pop_size, self._R, self.dim
+        u = self._u
+        w = self.omega(self._t, self.max_iter)
+        exploit = u[..., 0] < 1.0 - w  # eq. 15: eq. 16 (X') rather than eq. 17 (X'')
+        contract = exploit & (u[..., 1] >= 0.5)  # eq. 16, second case: Pb_g * rand3
+        restart = ~exploit & (u[..., 2] >= 0.5)  # eq. 17, second case: L + rand5 (U - L)
+        v = u[..., 5 : 5 + D]
+        # X = Pb_base * A + (Pb_r1 - Pb_r2) * W + C covers the four cases of eqs. 16-17
+        A = np.ones((m, R, D))
+        A[contract] = v[contract] if self._n3 == D else v[contract][:, :1]
+        A[restart] = 0.0
+        C = np.zeros((m, R, D))
+        C[restart] = self.lower + v[restart] * self._width
+        self._A, self._C = A, C
+        self._W = np.where(restart, 0.0, w)[..., None]
+        self._rand6 = u[..., 5 + D :] if self._rule21 else None
+        # table positions of (r1, r2, base): r1 != r2 among the K allowed indices (K = m - 2
+        # when i != g, m - 1 when i == g), then the base Pb_g (eq. 16) or Pb_i (eq. 17)
+        ua, ub = u[..., 3], u[..., 4]
+        base = np.where(exploit, m - 1, m)[:, None, :]
+        # (m, 3, R): per fly, the table positions of r1, r2 and the base vector
+        self._pos = np.concatenate([self._pair(ua, ub, m - 2), base], axis=1)  # i != g
+        self._pos_eq = np.concatenate([self._pair(ua, ub, m - 1), base], axis=1)  # i == g
+        self._any_restart = restart.any(axis=1).tolist()
+
+    @staticmethod
+    def _pair(ua: np.ndarray, ub: np.ndarray, K: int) -> np.ndarray:
+        """Uniform ordered pair of distinct positions in ``0..K-1``: (m, 2, R) from (m, R)."""
+        a = np.minimum((ua * K).astype(np.intp), K - 1)
+        b = np.minimum((ub * (K - 1)).astype(np.intp), K - 2)
+        b += b >= a
+        return np.stack([a, b], axis=1)
+
+    # -- ask / tell ------------------------------------------------------------------
+    def _ask(self) -> np.ndarray:
+        if self._t == 0:  # Step 1
+            u = self._random(self.pop_size, self.dim)
+            return clip(self.lower + u * self._width, self.lower, self.upper)  # round-off
+        if self._u is None:
+            self._start_iteration()
+        if self.params["update"] == "generation":
+            return self._generation()
+        return self._fly(self._i)[:, None, :]
+
+    def _fly(self, i: int) -> np.ndarray:
+        """Candidate of fly i in every run (R, D), from the bests as they are now."""
+        m, g = self.pop_size, self._g
+        pos = self._pos[i]
+        eq = g == i
+        if eq.any():  # fly i holds the global best: only i is excluded, K = m - 1
+            pos = np.where(eq, self._pos_eq[i], pos)
+        if self._tab is not None:
+            r = self._tab[i][g, pos]  # (3, R): r1, r2, base
+        else:
+            r = np.where(pos < m - 1, _map_allowed(pos, i, g, m), np.where(pos == m, i, g))
+        r += self._off
+        T = np.take(self._pb.reshape(-1, self.dim), r, axis=0)  # (3, R, D)
+        X = np.subtract(T[0], T[1])
+        X *= self._W[i]  # Delta = omega (Pb_r1 - Pb_r2), or 0 for a restart
+        T[2] *= self._A[i]  # Pb_g, Pb_g * rand3, Pb_i, or 0 for a restart
+        X += T[2]
+        if self._any_restart[i]:
+            X += self._C[i]  # L + rand5 (U - L) for a restart, else 0
+        return self._bound(X, i)
+
+    def _bound(self, X: np.ndarray, i: int) -> np.ndarray:
+        """Eq. 21 (or clip) on the (R, D) rows, with fly i's rand6."""
+        if self._rand6 is None:
+            return clip(X, self.lower, self.upper, out=X)
+        return rule21(X, self.lower, self.upper, self._rand6[i])
+
+    def _generation(self) -> np.ndarray:
+        """All flies of the iteration from the bests at its start (update="generation")."""
+        m = self.pop_size
+        return np.stack([self._fly(i) for i in range(m)], axis=1)
+
+    def _tell(self, X: np.ndarray, F: np.ndarray) -> None:
+        if self._t == 0:  # Step 1
+            self._pb[:] = X
+            self._pbf[:] = F
+            self._g = F.argmin(axis=1)
+            self._fg = F[self._ar, self._g]
+            self._t = 1
+            return
+        if self.params["update"] == "generation":
+            for i in range(self.pop_size):
+                self._update(i, X[:, i], F[:, i])
+            self._i = self.pop_size
+        else:
+            self._update(self._i, X[:, 0], F[:, 0])
+            self._i += 1
+        if self._i == self.pop_size:  # Step 5: the iteration is complete
+            self.nit += 1
+            self._t += 1
+            self._i = 0
+            self._u = None
+
+    def _update(self, i: int, x: np.ndarray, f: np.ndarray) -> None:
+        """Eqs. 19-20 for fly i in every run."""
+        to_g = f <= self._fg  # eq. 19
+        np.copyto(self._g, i, where=to_g)
+        np.copyto(self._fg, f, where=to_g)
+        pbf = self._pbf[:, i]
+        better = f <= pbf  # eq. 20
+        np.copyto(self._pb[:, i], x, where=better[:, None])
+        np.copyto(pbf, f, where=better)
