@@ -95,11 +95,17 @@ def test_fitness_is_eq24_on_the_pytorch_kinematics_pose(yumi):
     T = arm.fk_reference(q).numpy()
     D = np.array(IK_TARGET) - T
     want = np.abs(D[:, :3, :3]).sum((1, 2)) + IK_LAMBDA * np.abs(D[:, :3, 3]).sum(1)
-    for x in (q[:50], q):  # the numpy layout and the batch-last torch layout
+    for x in (q[:50], q):  # one block and chunks of the numpy layout
         np.testing.assert_allclose(yumi.evaluate(x), want[: len(x)], rtol=0, atol=1e-12)
         got_t = yumi.evaluate(torch.from_numpy(x))
         assert isinstance(got_t, torch.Tensor) and got_t.dtype == torch.float64
         np.testing.assert_allclose(got_t.numpy(), want[: len(x)], rtol=0, atol=1e-12)
+    # the batch-last torch layout (what CUDA input runs), forced on the CPU
+    T34, W34 = yumi._target34, yumi._weights
+    last = yumi.robot._kernel.fitness(torch.from_numpy(q), T34, W34, layout="last")
+    np.testing.assert_allclose(last.numpy(), want, rtol=0, atol=1e-12)
+    last_np = yumi.robot._kernel.fitness(q.reshape(30, 100, 7), T34, W34, layout="last")
+    np.testing.assert_allclose(last_np, want.reshape(30, 100), rtol=0, atol=1e-12)
 
 
 def test_hmfoa_shaped_batches_and_counters(yumi):
@@ -183,11 +189,12 @@ def test_many_targets_one_per_leading_row():
     for k in range(4):
         single = fofly.make("IK", target=p.target[k])
         np.testing.assert_allclose(F[k], single.evaluate(X[k]), rtol=0, atol=1e-12)
-    big = p.robot.random_joints(np.random.default_rng(4), (4, 400))  # batch-last layout
+    big = p.robot.random_joints(np.random.default_rng(4), (4, 400))
     Fb = p.evaluate(torch.from_numpy(big))
-    np.testing.assert_allclose(
-        Fb.numpy()[2], fofly.make("IK", target=p.target[2]).evaluate(big[2]), rtol=0, atol=1e-12
-    )
+    Fl = p.robot._kernel.fitness(big, p._broadcast_target((4, 400)), p._weights, layout="last")
+    want = fofly.make("IK", target=p.target[2]).evaluate(big[2])
+    np.testing.assert_allclose(Fb.numpy()[2], want, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(Fl[2], want, rtol=0, atol=1e-12)
     np.testing.assert_allclose(p.evaluate(p.target_joints[:, None, :])[:, 0], 0.0, atol=1e-12)
     with pytest.raises(ValueError, match=r"with 4 targets, X must have shape \(4, \.\.\., 7\)"):
         p.evaluate(X[:3])

@@ -10,7 +10,7 @@ import torch
 
 import fofly.robots as robots
 from fofly.paper import YUMI_LEFT_DH
-from fofly.robots._fk import SMALL_BATCH
+from fofly.robots._fk import CHUNK
 
 
 def _dh_closed_form(q: np.ndarray) -> np.ndarray:
@@ -61,13 +61,17 @@ def test_both_layouts_match_pytorch_kinematics_to_1e_12(arm, layout, lib):
     np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
 
 
-def test_automatic_layout_switch_agrees_across_batch_sizes(arm):
-    q = arm.random_joints(np.random.default_rng(2), 2 * SMALL_BATCH + 3)
-    big = arm.fk(q)  # batch-last torch layout
+def test_chunks_and_layouts_agree_across_batch_sizes(arm):
+    q = arm.random_joints(np.random.default_rng(2), 2 * CHUNK + 3)
+    big = arm.fk(q)  # chunked batch-first numpy layout
     small = np.concatenate([arm.fk(q[i : i + 100]) for i in range(0, len(q), 100)])
     one = np.stack([arm.fk(qi) for qi in q[:20]])
+    last = arm._kernel.pose34(torch.from_numpy(q), layout="last").numpy()
     np.testing.assert_allclose(big, small, rtol=0, atol=1e-12)
     np.testing.assert_allclose(one, small[:20], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(last, big[:, :3], rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="layout must be 'first', 'last' or None"):
+        arm._kernel.pose34(q, layout="middle")
 
 
 def test_fk_keeps_batch_shape_and_library(arm):

@@ -11,14 +11,21 @@ transforms (link offset @ joint origin of every frame) and joint axes, and is te
   prismatic one, so every factor ``K_i = J_i(q_i) C_i`` (``C_0`` folded into ``K_1``) is
   ``P_i0 + u_i P_i1 + v_i P_i2`` with constant ``P``: one small matrix product for all
   joints and candidates at once;
-* the ``n`` factors are multiplied as a balanced tree (``ceil(log2 n)`` batched products)
-  instead of ``n - 1`` sequential ones.
+* the ``n`` factors are multiplied left to right in numpy (``n - 1`` stacked 4x4
+  ``matmul``, the last one on the top 3 rows only) and as a balanced tree in torch
+  (``ceil(log2 n)`` batched products: fewer operations, which is what costs on a GPU).
 
-Two memory layouts of that one algorithm: batch-first with 4x4 factors (``matmul`` of small
-stacks; cheapest per call, used on CPU for batches up to ``SMALL_BATCH``, in numpy, which has
-less per-operation overhead than torch) and batch-last with 3x4 affine factors (long
-contiguous rows; used in torch for larger batches and on CUDA).  numpy input in, numpy out;
-torch in, torch out on the input's device, whichever layout runs.
+Two memory layouts of that one algorithm:
+
+* batch-first with 4x4 factors, in numpy, in chunks of ``CHUNK`` candidates (small stacks of
+  ``matmul``; the chunk keeps the working set in cache): every CPU input, numpy or torch.
+  numpy has less per-operation overhead than torch (batch-1 latency) and is single-threaded,
+  so it does not stall when the CPU cores are shared (torch's OpenMP threads do: on a busy
+  2-core machine a 100k-element torch op can take milliseconds);
+* batch-last with 3x4 affine factors, in torch (long contiguous rows): CUDA input.
+
+numpy input in, numpy out; torch in, torch out on the input's device, whichever layout runs.
+Both layouts are tested against pytorch-kinematics to 1e-12 (``layout=`` forces one).
 """
 
 from __future__ import annotations
@@ -28,11 +35,11 @@ from typing import Any
 import numpy as np
 import torch
 
-__all__ = ["SMALL_BATCH", "ChainKernel"]
+__all__ = ["CHUNK", "ChainKernel"]
 
-#: CPU batches up to this size run the batch-first numpy layout; larger ones (and every CUDA
-#: batch) the batch-last torch layout.  Chosen from benchmarks/bench_ik.py on 2 CPU cores.
-SMALL_BATCH = 1024
+#: Candidates per chunk of the batch-first numpy layout (benchmarks/bench_ik.py: 512 is about
+#: twice as fast as one 10,000-candidate block on this 2-core machine).
+CHUNK = 512
 
 
 def _skew(k: np.ndarray) -> np.ndarray:
@@ -97,31 +104,48 @@ class ChainKernel:
         self._torch: dict[Any, tuple[Any, Any]] = {}
 
     # -- the two layouts -----------------------------------------------------------------
-    def _coefficients(self, qt: Any, xp: Any, axis: int) -> Any:
-        u, v = xp.cos(qt), xp.sin(qt)
+    def _coefficients(self, qt: Any) -> Any:
+        """(n, 3, B) torch coefficients ``(1, u, v)`` of each joint's motion basis."""
+        u, v = torch.cos(qt), torch.sin(qt)
         if self._any_prismatic:
-            mask = self._prismatic.reshape(-1, 1)
-            if xp is torch:
-                mask = torch.as_tensor(mask, device=qt.device)
-            u = xp.where(mask, qt, u)
-            v = xp.where(mask, xp.zeros_like(v), v)
-        return xp.stack([xp.ones_like(u), u, v], axis)
+            mask = torch.as_tensor(self._prismatic.reshape(-1, 1), device=qt.device)
+            u = torch.where(mask, qt, u)
+            v = torch.where(mask, torch.zeros_like(v), v)
+        return torch.stack([torch.ones_like(u), u, v], 1)
 
     def _first_np(self, q: np.ndarray) -> np.ndarray:
-        """Batch-first numpy layout: (B, n) -> (B, 3, 4)."""
+        """Batch-first numpy layout: (B, n) -> (B, 3, 4), in chunks of CHUNK rows."""
+        b = q.shape[0]
+        if b <= CHUNK:
+            return self._first_block(q)
+        out = np.empty((b, 3, 4))
+        for i in range(0, b, CHUNK):
+            out[i : i + CHUNK] = self._first_block(q[i : i + CHUNK])
+        return out
+
+    def _first_block(self, q: np.ndarray) -> np.ndarray:
         qt = q.T
-        K = (self._coefficients(qt, np, -1) @ self._pf).reshape(self.dof, q.shape[0], 4, 4)
-        while K.shape[0] > 1:
-            m, h = K.shape[0], K.shape[0] // 2
-            prod = K[0 : 2 * h : 2] @ K[1 : 2 * h : 2]
-            K = prod if m % 2 == 0 else np.concatenate([prod, K[m - 1 :]], 0)
-        return K[0, :, :3]
+        n, b = qt.shape
+        w = np.empty((n, b, 3))
+        w[..., 0] = 1.0
+        np.cos(qt, out=w[..., 1])
+        np.sin(qt, out=w[..., 2])
+        if self._any_prismatic:
+            w[self._prismatic, :, 1] = qt[self._prismatic]
+            w[self._prismatic, :, 2] = 0.0
+        K = (w @ self._pf).reshape(n, b, 4, 4)
+        if n == 1:
+            return K[0, :, :3]
+        M = K[0]
+        for i in range(1, n - 1):
+            M = M @ K[i]
+        return M[:, :3] @ K[n - 1]
 
     def _last_torch(self, q: Any) -> Any:
         """Batch-last torch layout: (B, n) -> (3, 4, B)."""
         pb = self._constants(q.device)
         qt = q.T
-        K = (pb @ self._coefficients(qt, torch, 1)).reshape(self.dof, 3, 4, q.shape[0])
+        K = (pb @ self._coefficients(qt)).reshape(self.dof, 3, 4, q.shape[0])
         while K.shape[0] > 1:
             m, h = K.shape[0], K.shape[0] // 2
             A, B = K[0 : 2 * h : 2], K[1 : 2 * h : 2]
@@ -144,11 +168,10 @@ class ChainKernel:
         """
         lead = tuple(q.shape[:-1])
         flat = q.reshape(-1, self.dof)
-        b = flat.shape[0]
         is_t = isinstance(q, torch.Tensor)
         cpu = not is_t or q.device.type == "cpu"
         if layout is None:
-            layout = "first" if cpu and b <= SMALL_BATCH else "last"
+            layout = "first" if cpu else "last"
         if layout == "first":
             if is_t and not cpu:
                 raise ValueError("the batch-first numpy layout needs CPU input")
@@ -163,22 +186,32 @@ class ChainKernel:
             raise ValueError(f"layout must be 'first', 'last' or None, got {layout!r}")
         return out.reshape(*lead, 3, 4)
 
-    def fitness(self, q: Any, target34: np.ndarray, weights34: np.ndarray) -> Any:
+    def fitness(
+        self, q: Any, target34: np.ndarray, weights34: np.ndarray, *, layout: str | None = None
+    ) -> Any:
         """``sum(weights * |target - pose|)`` over the 12 entries (eqs. 22-24).
 
-        ``target34`` and ``weights34`` are numpy arrays of shape ``(..., 3, 4)`` that
-        broadcast against ``q.shape[:-1] + (3, 4)``.
+        ``target34`` (numpy, shape ``(..., 3, 4)``) broadcasts against ``q.shape[:-1] + (3,
+        4)``; ``weights34`` is one (3, 4) numpy array; ``layout`` forces one as in
+        :meth:`pose34`.
         """
         lead = tuple(q.shape[:-1])
         flat = q.reshape(-1, self.dof)
-        b = flat.shape[0]
         is_t = isinstance(q, torch.Tensor)
         cpu = not is_t or q.device.type == "cpu"
-        if cpu and b <= SMALL_BATCH:
+        if layout is None:
+            layout = "first" if cpu else "last"
+        if layout == "first":
+            if not cpu:
+                raise ValueError("the batch-first numpy layout needs CPU input")
             qn = flat.detach().numpy() if is_t else flat
             M = self._first_np(np.ascontiguousarray(qn)).reshape(*lead, 3, 4)
-            F = (np.abs(M - target34) * weights34).sum((-1, -2))
+            D = np.abs(M - target34)
+            # einsum, unlike a BLAS matmul, sums each row alike whatever the batch shape
+            F = np.einsum("...k,k->...", D.reshape(*D.shape[:-2], 12), weights34.reshape(12))
             return torch.from_numpy(np.asarray(F)) if is_t else F
+        if layout != "last":
+            raise ValueError(f"layout must be 'first', 'last' or None, got {layout!r}")
         qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
         M = self._last_torch(qt).reshape(3, 4, *lead)  # batch-last: no transpose copies
         tt = torch.tensor(target34, dtype=torch.float64, device=qt.device)
