@@ -36,6 +36,7 @@ from .envs.base import Problem
 __all__ = ["CheckProblem", "check_algorithm"]
 
 _SEED = 20200717
+_MAX_ASKS = 20_000  # per check run of max_iter (default 6) iterations
 
 
 class CheckProblem(Problem):
@@ -118,8 +119,8 @@ class _Checker:
             if not nit <= algo.nit <= algo.max_iter:
                 self.fail(f"nit went from {nit} to {algo.nit} (max_iter = {algo.max_iter})")
             trace.append((X, F))
-            if len(trace) > 100_000:
-                self.fail("the run did not stop after 100000 asks")
+            if len(trace) > _MAX_ASKS:
+                self.fail(f"the run did not stop after {_MAX_ASKS} asks (is nit counted?)")
         return trace
 
     # -- the checks ----------------------------------------------------------------------

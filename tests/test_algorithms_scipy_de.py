@@ -1,0 +1,142 @@
+"""scipy-de: scipy's own solver behind ask/tell, with a baseline's settings; no leaked threads."""
+
+from __future__ import annotations
+
+import gc
+import threading
+import time
+
+import numpy as np
+import pytest
+from scipy.optimize import differential_evolution
+from scipy.stats.qmc import LatinHypercube
+
+import fofly
+
+
+def _fofly_threads() -> list[threading.Thread]:
+    return [t for t in threading.enumerate() if t.name.startswith("fofly-scipy-de-")]
+
+
+def _wait_for_no_threads(timeout=5.0):
+    end = time.monotonic() + timeout
+    while _fofly_threads() and time.monotonic() < end:
+        time.sleep(0.01)
+    return _fofly_threads()
+
+
+def test_is_scipys_solver_with_the_same_init_and_generator():
+    """The same numbers as calling scipy.optimize.differential_evolution directly."""
+    problem = fofly.make("Rastrigin", dim=5)
+    m, T, seed = 12, 40, 77
+    res = fofly.minimize(problem, "scipy-de", pop_size=m, max_iter=T, seed=[seed])
+    g = np.random.default_rng(seed)
+    child = np.random.default_rng(int(g.integers(2**63)))  # as fofly seeds the LHS
+    L, U = problem.lower, problem.upper
+    init = np.clip(L + LatinHypercube(d=5, rng=child).random(m) * (U - L), L, U)
+    direct = differential_evolution(
+        lambda x: problem.evaluate(np.clip(x.T, L, U)),
+        list(zip(L, U, strict=True)),
+        maxiter=T,
+        init=init,
+        rng=g,
+        tol=0,
+        atol=0,
+        polish=False,
+        vectorized=True,
+        updating="deferred",
+    )
+    assert res.fun == direct.fun
+    assert np.array_equal(res.x, direct.x)
+    assert res.nfev == m * (T + 1)
+    assert direct.nfev == T + 1  # vectorised: scipy counts objective calls
+    assert res.algorithm.results[0].nit == direct.nit == T
+
+
+def test_runs_share_one_batched_evaluation_per_generation():
+    problem = fofly.make("Sphere", dim=4)
+    algo = fofly.algorithms.make("scipy-de", problem, pop_size=8, max_iter=5, seed=0, runs=6)
+    shapes = []
+    while not algo.stop:
+        X = algo.ask()
+        shapes.append(X.shape)
+        algo.tell(X, problem.evaluate(X))
+    assert shapes == [(6, 8, 4)] * 6  # initial population + 5 generations
+    assert algo.nit == 5 and problem.nfev == 6 * 8 * 6
+
+
+def test_polish_asks_single_points_and_counts_them():
+    problem = fofly.make("Sphere", dim=3)
+    res = fofly.minimize(problem, "scipy-de", pop_size=6, max_iter=5, seed=1, runs=2, polish=True)
+    algo = res.algorithm
+    assert res.nit.tolist() == [5, 5]
+    assert (res.nfev > 6 * 6).all()  # L-BFGS-B's evaluations come on top
+    for r in range(2):
+        # scipy counts its 6 vectorised calls + one per polishing point; the padding of
+        # the shorter run's asks is not counted
+        assert res.nfev[r] == 6 * 6 + algo.results[r].nfev - 6
+        assert res.fun[r] <= algo.results[r].fun
+
+
+def test_threads_end_with_the_run_and_on_close_and_on_garbage_collection():
+    problem = fofly.make("Sphere", dim=3)
+    res = fofly.minimize(problem, "scipy-de", pop_size=6, max_iter=4, seed=1, runs=3)
+    assert res.success and _wait_for_no_threads() == []
+    algo = fofly.algorithms.make("scipy-de", problem, pop_size=6, max_iter=50, seed=1, runs=3)
+    X = algo.ask()
+    assert len(_fofly_threads()) == 3
+    algo.tell(X, problem.evaluate(X))
+    algo.close()
+    assert _wait_for_no_threads() == []
+    assert algo.stop
+    algo = fofly.algorithms.make("scipy-de", problem, pop_size=6, max_iter=50, seed=1, runs=3)
+    algo.ask()
+    assert len(_fofly_threads()) == 3
+    del algo
+    gc.collect()
+    assert _wait_for_no_threads() == []
+
+
+def test_callback_stop_in_minimize_closes_the_threads():
+    res = fofly.minimize(
+        "Sphere", "scipy-de", pop_size=6, max_iter=100, seed=1, runs=2, callback=lambda r: True
+    )
+    assert not res.success and res.nit.tolist() == [1, 1]
+    assert _wait_for_no_threads() == []
+
+
+def test_solver_errors_surface_in_ask(monkeypatch):
+    def broken(*args, **kwargs):
+        raise FloatingPointError("boom")
+
+    monkeypatch.setattr("scipy.optimize.differential_evolution", broken)
+    algo = fofly.algorithms.make("scipy-de", fofly.make("Sphere", dim=3), pop_size=6, seed=0)
+    with pytest.raises(RuntimeError, match=r"differential_evolution failed in run 0: .*boom"):
+        algo.ask()
+    assert _wait_for_no_threads() == []
+
+
+def test_state_dict_is_replayed_into_fresh_solvers():
+    problem = fofly.make("Griewank", dim=4)
+    kw = {"pop_size": 7, "max_iter": 12, "runs": 2}
+    a = fofly.algorithms.make("scipy-de", problem, seed=3, **kw)
+    for _ in range(5):
+        X = a.ask()
+        a.tell(X, problem.evaluate(X))
+    sd = a.state_dict()
+    assert len(sd["state"]["_told"]) == 5 and all(
+        isinstance(F, np.ndarray) for F in sd["state"]["_told"]
+    )
+    b = fofly.algorithms.make("scipy-de", problem, seed=99, **kw)
+    b.load_state_dict(sd)
+    while not a.stop:
+        Xa, Xb = a.ask(), b.ask()
+        assert np.array_equal(Xa, Xb)
+        F = problem.evaluate(Xa)
+        a.tell(Xa, F)
+        b.tell(Xb, F)
+    assert b.stop and np.array_equal(a.best_x, b.best_x)
+    sd["state"]["_rng0"][0] = np.random.default_rng(5).bit_generator.state  # tampered
+    c = fofly.algorithms.make("scipy-de", problem, seed=0, **kw)
+    with pytest.raises(ValueError, match="did not reproduce its generator state"):
+        c.load_state_dict(sd)
