@@ -6,6 +6,7 @@ import pytest
 from test_bench_toy import registered
 
 from fofly import bench
+from fofly.bench.report import fmt
 from fofly.cli import main
 
 
@@ -84,3 +85,26 @@ def test_bad_results_files_exit_2_and_stay_untouched(toy, tmp_path, capsys):
     assert code == 2 and "the results hold no runs" in err
     code, err = _fail(["report", str(tmp_path / "missing.jsonl")], capsys)
     assert code == 2 and "no results file at" in err
+
+
+def test_demo_prints_tables_4_to_6_beside_the_papers(capsys, tmp_path):
+    res = tmp_path / "demo.jsonl"
+    argv = ["demo", "--seeds", "2", "--max-iter", "20", "-q", "-o", str(res), "--workers", "1"]
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    recs = bench.read_results(res)
+    assert sorted((r.algorithm, r.seed) for r in recs) == [
+        ("hmfoa", 0),
+        ("hmfoa", 1),
+        ("scipy-de", 0),
+        ("scipy-de", 1),
+    ]
+    assert {(r.problem["id"], r.pop_size, r.max_iter) for r in recs} == {
+        ("fofly/YuMiIK-v0", 100, 20)
+    }
+    assert "|  | HMFOA | scipy-DE |" in out
+    best = min(r.best_f for r in recs if r.algorithm == "hmfoa")
+    assert f"| Best | {fmt(best)} (4.829e-16) |" in out
+    assert "| SR (%) |" in out and "(94%)" in out
+    assert "| p_x* - p_x (mm) |" in out and "(-3.553e-15)" in out  # Table 6, HMFOA's px
+    assert "fofly bench --preset paper" in out

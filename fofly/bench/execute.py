@@ -2,7 +2,8 @@
 
 * A cell's seeds run as **one batched call** (``runs=len(seeds)``, a per-run seed list), so
   each run's numbers depend on its seed alone.
-* Cells go to a pool of local processes (``spawn``; default: one per CPU), to a Dask
+* Cells go to a pool of local processes (``spawn``; default: one per CPU; with one worker
+  or one cell they run in this process), to a Dask
   distributed cluster (``scheduler="tcp://host:port"``), or run in this process one after
   another (``executor="inline"``).  Whichever runs them, the numbers are the same.
 * The parent process alone writes the results file, appending each cell's runs as soon as
@@ -106,8 +107,13 @@ def run_cell(cell: Cell, algo_cls: type | None = None) -> list[RunRecord]:
         runs=R,
         **cell.algorithm.hyper,
     )
-    curves = _drive(algo, problem)
-    best_x, best_f, nfev, nit = algo.best_x, algo.best_f, algo.nfev, int(algo.nit)
+    try:
+        curves = _drive(algo, problem)
+        best_x, best_f, nfev, nit = algo.best_x, algo.best_f, algo.nfev, int(algo.nit)
+    finally:
+        close = getattr(algo, "close", None)  # e.g. scipy-de's solver threads
+        if close is not None:
+            close()
     wall = (time.perf_counter() - t0) / R
     return [
         RunRecord(
@@ -249,10 +255,10 @@ def run_grid(
         if todo:
             if executor == "dask":
                 it = _iter_dask(todo, classes, scheduler)
-            elif executor == "process" and len(todo) > 1:
-                n = workers or os.cpu_count() or 1
-                it = _iter_process(todo, classes, min(n, len(todo)))
-            else:
+            elif executor == "process" and min(workers or os.cpu_count() or 1, len(todo)) > 1:
+                n = min(workers or os.cpu_count() or 1, len(todo))
+                it = _iter_process(todo, classes, n)
+            else:  # inline, or a single worker / cell: the same numbers without a pool
                 it = _iter_inline(todo, classes)
             prog.start()
             try:
