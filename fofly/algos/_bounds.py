@@ -21,13 +21,20 @@ def clip(
     return np.minimum(out, upper, out=out)
 
 
-def rule21(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, rand: np.ndarray) -> np.ndarray:
+def rule21(
+    x: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    rand: np.ndarray,
+    width: np.ndarray | None = None,
+) -> np.ndarray:
     """The seed's cross-border rule, eq. (21), with ``rand ~ U(0, 1)`` per component.
 
     ``x_j > U_j -> U_j - min(x_j - U_j, U_j - L_j) * rand``;
     ``x_j < L_j -> L_j + min(L_j - x_j, U_j - L_j) * rand`` (a capped random reflection);
     components inside the box are left as they are.  ``rand`` has the shape of ``x`` and is
-    used only where ``x`` is out of the box.  Returns a new array.
+    used only where ``x`` is out of the box; ``width`` may pass ``U - L`` precomputed.
+    Returns a new array.
 
     Computed branch-free as ``t - clip(x - t, -W, W) * rand`` with ``t = clip(x)`` and
     ``W = U - L``, which gives the same floating-point numbers as the two cases written out.
@@ -37,11 +44,13 @@ def rule21(x: np.ndarray, lower: np.ndarray, upper: np.ndarray, rand: np.ndarray
     dev = np.subtract(x, t)  # the overshoot: > 0 above U, < 0 below L, 0 inside
     if not dev.any():
         return t
-    width = upper - lower
-    np.maximum(dev, -width, out=dev)
+    if width is None:
+        width = upper - lower
     np.minimum(dev, width, out=dev)
+    np.negative(dev, out=dev)
+    np.minimum(dev, width, out=dev)  # -clip(dev, -W, W)
     dev *= rand
-    t -= dev
+    t += dev
     return clip(t, lower, upper, out=t)
 
 

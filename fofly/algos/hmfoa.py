@@ -107,7 +107,7 @@ class HMFOA(Algorithm):
         self._fg = np.full(R, np.inf)
         self._t = 0  # 0: Step 1 pending; then the iteration in progress, 1..T
         self._i = 0  # next fly of the iteration
-        self._u: np.ndarray | None = None  # this iteration's uniforms, (m, R, K)
+        self._u: np.ndarray | None = None  # this iteration's uniforms, (R, m, K)
         self._n3 = D if self.params["rand3"] == "vector" else 1  # width of rand3
         self._rule21 = self.params["bound"] == "rule21"
         self._ar = np.arange(R)
@@ -128,7 +128,7 @@ class HMFOA(Algorithm):
 
     # -- the iteration's random numbers ----------------------------------------------
     def _start_iteration(self) -> None:
-        """Draw every uniform of the iteration: one call per run, (m, R, K) afterwards.
+        """Draw every uniform of the iteration: one call per run; ``_u`` is (R, m, K).
 
         Per fly: rand1, rand2, rand4, u_r1, u_r2, one D-vector ``v`` and, for rule21, the
         D rand6.  ``v`` is rand3 when eq. 16's second case is taken and rand5 when eq. 17's
@@ -137,13 +137,13 @@ class HMFOA(Algorithm):
         """
         m, D = self.pop_size, self.dim
         K = 5 + D + (D if self._rule21 else 0)
-        self._u = np.ascontiguousarray(self._random(m, K).transpose(1, 0, 2))  # (m, R, K)
+        self._u = self._random(m, K)
         self._derive()
 
     def _derive(self) -> None:
         """Everything the iteration needs that does not depend on the evolving bests."""
         m, R, D = self.pop_size, self._R, self.dim
-        u = self._u
+        u = self._u.transpose(1, 0, 2)  # (m, R, K): fly-major views
         w = self.omega(self._t, self.max_iter)
         exploit = u[..., 0] < 1.0 - w  # eq. 15: eq. 16 (X') rather than eq. 17 (X'')
         contract = exploit & (u[..., 1] >= 0.5)  # eq. 16, second case: Pb_g * rand3
@@ -211,7 +211,7 @@ class HMFOA(Algorithm):
         """Eq. 21 (or clip) on the (R, D) rows, with fly i's rand6."""
         if self._rand6 is None:
             return clip(X, self.lower, self.upper, out=X)
-        return rule21(X, self.lower, self.upper, self._rand6[i])
+        return rule21(X, self.lower, self.upper, self._rand6[i], self._width)
 
     def _generation(self) -> np.ndarray:
         """All flies of the iteration from the bests at its start (update="generation")."""
