@@ -302,3 +302,47 @@ def test_killed_bench_rerun_gives_the_uninterrupted_report(tmp_path):
         "report.md",
         *(f"functions_d{d}_m60_t1500.{ext}" for d in (3, 4) for ext in ("csv", "png")),
     }
+
+
+# -- progress ------------------------------------------------------------------------------
+class _Stream:
+    def __init__(self, tty: bool) -> None:
+        self.text, self.tty = "", tty
+
+    def write(self, s: str) -> None:
+        self.text += s
+
+    def flush(self) -> None:
+        pass
+
+    def isatty(self) -> bool:
+        return self.tty
+
+
+def test_progress_line_on_a_tty_and_plain_lines_otherwise():
+    tty, log = _Stream(True), _Stream(False)
+    for stream in (tty, log):
+        p = bench.Progress(10, stream=stream, interval=3600)
+        p.start()
+        p.update(4)
+        assert p.line().startswith("bench 4/10 runs (40%), ") and ", ETA " in p.line()
+        p.update(6)
+        p.close()
+    assert tty.text.count("\r\x1b[K") == 3 and tty.text.endswith("\n")
+    assert "bench 4/10 runs (40%)" in tty.text
+    # not a TTY: the first line and the last, nothing in between (interval not reached)
+    lines = log.text.splitlines()
+    assert len(lines) == 2
+    assert lines[0].startswith("bench 0/10 runs (0%)") and lines[1].startswith("bench 10/10")
+    quiet = _Stream(True)
+    q = bench.Progress(3, stream=quiet, quiet=True)
+    q.start()
+    q.update(3)
+    q.close()
+    assert quiet.text == ""
+
+
+def test_format_seconds():
+    from fofly.bench.progress import format_seconds
+
+    assert [format_seconds(s) for s in (0.4, 75.2, 3725)] == ["0s", "1m15s", "1h02m05s"]

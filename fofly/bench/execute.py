@@ -3,9 +3,9 @@
 * A cell's seeds run as **one batched call** (``runs=len(seeds)``, a per-run seed list), so
   each run's numbers depend on its seed alone.
 * Cells go to a pool of local processes (``spawn``; default: one per CPU; with one worker
-  or one cell they run in this process), to a Dask
-  distributed cluster (``scheduler="tcp://host:port"``), or run in this process one after
-  another (``executor="inline"``).  Whichever runs them, the numbers are the same.
+  or one cell they run in this process), to a Dask distributed cluster
+  (``scheduler="tcp://host:port"``), or run in this process one after another
+  (``executor="inline"``).  Whichever runs them, the numbers are the same.
 * The parent process alone writes the results file, appending each cell's runs as soon as
   the cell ends; a rerun skips the runs already there.
 * An algorithm registered in this process (``fofly.algorithms.register``) travels with its
@@ -182,9 +182,14 @@ def _iter_process(
         futures = [ex.submit(run_cell, c, classes.get(c.algorithm.name)) for c in cells]
         for f in as_completed(futures):
             yield f.result()
+    except BaseException:
+        # interrupted or a cell failed: stop the workers now rather than wait for their
+        # cells (they write nothing, so nothing is lost but the unfinished cells' work);
+        # ProcessPoolExecutor has no public way to do this before Python 3.14
+        for proc in list(getattr(ex, "_processes", {}).values()):
+            proc.terminate()
+        raise
     finally:
-        for f in futures:
-            f.cancel()
         ex.shutdown(wait=True, cancel_futures=True)
 
 
