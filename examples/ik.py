@@ -7,8 +7,8 @@
 
     python examples/ik.py [--runs 10] [--targets 20] [--max-iter 1000] [--seed 0]
 
-Written as a plain ask/tell loop over the algorithm registry (the contract every fofly
-optimiser follows); ``fofly.minimize`` runs the same loop.
+``fofly.minimize`` runs the ask/evaluate/tell loop (HMFOA asks one fly per run at a time, so
+``evaluate`` sees batches of shape ``(runs, 1, 7)``).
 """
 
 from __future__ import annotations
@@ -24,13 +24,10 @@ from fofly.paper import IK_SUCCESS_THRESHOLD
 
 def solve(problem, runs: int, max_iter: int, seed: int, pop_size: int = 100):
     """Best joint vector and fitness of each run: arrays (runs, dim) and (runs,)."""
-    algo = fofly.algorithms.make(
-        "hmfoa", problem, pop_size=pop_size, max_iter=max_iter, seed=seed, runs=runs
+    res = fofly.minimize(
+        problem, "hmfoa", pop_size=pop_size, max_iter=max_iter, seed=seed, runs=runs
     )
-    while not algo.stop:
-        X = algo.ask()  # (runs, n, dim): one fly per run for HMFOA
-        algo.tell(X, problem.evaluate(X))
-    return algo.best_x, algo.best_f
+    return res.x, res.fun
 
 
 def main() -> None:

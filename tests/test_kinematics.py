@@ -280,31 +280,16 @@ def test_check_env_passes(env_id):
     assert rewards.shape == (8,) and np.all(rewards < 0)
 
 
-def _solve(problem, seed: int, iters: int = 1500, n: int = 32) -> float:
-    """A short ask/tell loop: n independent (1+1)-ES with the 1/5th success rule."""
-    rng = np.random.default_rng(seed)
-    lo, up = problem.lower, problem.upper
-    x = lo + (up - lo) * rng.random((n, problem.dim))
-    f = problem.evaluate(x)
-    sigma = np.full((n, 1), 0.1) * (up - lo)
-    for _ in range(iters):
-        y = np.clip(x + sigma * rng.standard_normal(x.shape), lo, up)
-        fy = problem.evaluate(y)
-        better = fy < f
-        x[better], f[better] = y[better], fy[better]
-        sigma *= np.where(better, 1.5, 1.5**-0.25)[:, None]
-    return problem.best_fitness
-
-
 def test_plugin_robot_is_found_and_solvable(example_plugin):
     env = gym.make("fofly/IK-v0", robot="two-link", seed=11)
     check_env(env.unwrapped, skip_render_check=True)
     p = env.unwrapped
     p.reset(seed=11)
     assert p.robot.name == "two-link" and p.dim == 2 and p.optimum == 0.0
-    best = _solve(p, seed=0)
-    assert best < 1e-9  # the paper's success threshold (Table 4)
-    pos, ang = p.pose_errors(p.best_x)
+    res = fofly.minimize(p, "hmfoa", pop_size=30, max_iter=200, seed=0)
+    assert res.fun < 1e-9  # the paper's success threshold (Table 4)
+    assert float(p.evaluate(res.x)) == res.fun
+    pos, ang = p.pose_errors(res.x)
     assert pos < 1e-6 and ang < 1e-9
 
 
