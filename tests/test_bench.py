@@ -20,7 +20,6 @@ from fofly.bench.grid import parse_spec
 from fofly.bench.results import FORMAT, decode_curve, encode_curve
 from fofly.cli import main
 
-TESTS = Path(__file__).resolve().parent
 SMALL = ["Sphere:dim=4", "Ackley:dim=3"]
 
 
@@ -258,11 +257,7 @@ def test_a_failing_cell_keeps_the_finished_runs(toy, tmp_path):
 
 # -- kill and rerun ------------------------------------------------------------------------
 def _cli(args: list[str]) -> list[str]:
-    code = (
-        "import sys; sys.path.insert(0, sys.argv[1]); import test_bench_toy; "
-        "test_bench_toy.register(); from fofly.cli import main; sys.exit(main(sys.argv[2:]))"
-    )
-    return [sys.executable, "-c", code, str(TESTS), *args]
+    return [sys.executable, "-m", "fofly.cli", *args]
 
 
 def _records_in(path: Path) -> int:
@@ -273,8 +268,8 @@ def _records_in(path: Path) -> int:
 
 
 def test_killed_bench_rerun_gives_the_uninterrupted_report(tmp_path):
-    args = ["bench", "-a", "toy", "toy:shrink=0.95", "-p", *SMALL, "--runs", "3", "--batch", "1"]
-    args += ["--max-iter", "1500", "--in-process", "-q"]
+    args = ["bench", "-a", "foa", "lgms-foa", "-p", *SMALL, "--runs", "3", "--batch", "1"]
+    args += ["--max-iter", "800", "--in-process", "-q"]
     killed, whole = tmp_path / "killed.jsonl", tmp_path / "whole.jsonl"
     proc = subprocess.Popen(_cli([*args, "-o", str(killed)]))
     try:
@@ -290,7 +285,7 @@ def test_killed_bench_rerun_gives_the_uninterrupted_report(tmp_path):
     n = _records_in(killed)
     assert 3 <= n < 12
     assert subprocess.run(_cli([*args, "-o", str(killed)]), check=False).returncode == 0
-    assert subprocess.run(_cli([*args, "-o", str(whole)]), check=False).returncode == 0
+    assert main([*args, "-o", str(whole)]) == 0  # the uninterrupted run
     assert _records_in(killed) == _records_in(whole) == 12
     reports = {}
     for name, path in (("killed", killed), ("whole", whole)):
@@ -300,7 +295,7 @@ def test_killed_bench_rerun_gives_the_uninterrupted_report(tmp_path):
     assert reports["killed"] == reports["whole"]
     assert set(reports["whole"]) == {
         "report.md",
-        *(f"functions_d{d}_m60_t1500.{ext}" for d in (3, 4) for ext in ("csv", "png")),
+        *(f"functions_d{d}_m60_t800.{ext}" for d in (3, 4) for ext in ("csv", "png")),
     }
 
 
@@ -346,3 +341,22 @@ def test_format_seconds():
     from fofly.bench.progress import format_seconds
 
     assert [format_seconds(s) for s in (0.4, 75.2, 3725)] == ["0s", "1m15s", "1h02m05s"]
+
+
+@pytest.mark.parametrize("algorithm", ["hmfoa", "scipy-de", "ae-lgms-foa"])
+def test_a_record_is_what_its_seed_gives_alone(algorithm, tmp_path):
+    path = tmp_path / "r.jsonl"
+    g = bench.build_grid([algorithm], ["Rastrigin:dim=5"], runs=3, seed=7, max_iter=12)
+    bench.run_grid(g, path, executor="inline", quiet=True)
+    for r in bench.read_results(path):
+        alone = fofly.minimize(
+            fofly.make("Rastrigin", dim=5),
+            algorithm,
+            pop_size=60,
+            max_iter=12,
+            seed=[r.seed],
+            runs=1,
+        )
+        assert r.best_f == alone.fun[0] and r.best_x == alone.x[0].tolist()
+        assert r.nfev == alone.nfev[0] and r.nit == 12
+        assert np.array_equal(r.curve, alone.history[0])

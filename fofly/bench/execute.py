@@ -47,12 +47,6 @@ def _init_worker() -> None:
         os.environ[var] = "1"
 
 
-def _algorithm_class(name: str) -> Any:
-    from .. import algorithms
-
-    return algorithms.get(name)
-
-
 def _runtime_class(name: str) -> type | None:
     """The class of an algorithm registered in this process (it must travel to workers)."""
     from .. import algorithms
@@ -61,25 +55,6 @@ def _runtime_class(name: str) -> type | None:
     if info is not None and info.dist == "<runtime>":
         return algorithms.get(name)
     return None
-
-
-def _drive(algo: Any, problem: Any) -> np.ndarray:
-    """Run ask/tell to the end; best-so-far after initialisation and after each iteration.
-
-    Returns ``(runs, nit + 1)``: column 0 is the best after the first tell (the
-    initialisation), then one column each time ``nit`` increases.
-    """
-    curve = []
-    nit = algo.nit
-    while not algo.stop:
-        X = algo.ask()
-        algo.tell(X, problem.evaluate(X))
-        if not curve:
-            curve.append(np.array(algo.best_f, dtype=np.float64))
-        if algo.nit > nit:
-            nit = algo.nit
-            curve.append(np.array(algo.best_f, dtype=np.float64))
-    return np.stack(curve, axis=1)
 
 
 def run_cell(cell: Cell, algo_cls: type | None = None) -> list[RunRecord]:
@@ -94,26 +69,21 @@ def run_cell(cell: Cell, algo_cls: type | None = None) -> list[RunRecord]:
     problem = cell.problem.make()
     if _IN_WORKER and "torch" in sys.modules:
         sys.modules["torch"].set_num_threads(1)
+    from ..runner import minimize
+
     R = len(cell.seeds)
     t0 = time.perf_counter()
-    from .. import algorithms
-
-    algo = algorithms.make(
-        cell.algorithm.name,
+    res = minimize(
         problem,
+        cell.algorithm.name,
         pop_size=cell.pop_size,
         max_iter=cell.max_iter,
         seed=list(cell.seeds),
         runs=R,
         **cell.algorithm.hyper,
     )
-    try:
-        curves = _drive(algo, problem)
-        best_x, best_f, nfev, nit = algo.best_x, algo.best_f, algo.nfev, int(algo.nit)
-    finally:
-        close = getattr(algo, "close", None)  # e.g. scipy-de's solver threads
-        if close is not None:
-            close()
+    curves, best_x, best_f, nfev = res.history, res.x, res.fun, res.nfev
+    nit = np.asarray(res.nit)
     wall = (time.perf_counter() - t0) / R
     return [
         RunRecord(
@@ -126,7 +96,7 @@ def run_cell(cell: Cell, algo_cls: type | None = None) -> list[RunRecord]:
             best_f=float(best_f[k]),
             best_x=[float(v) for v in best_x[k]],
             nfev=int(nfev[k]),
-            nit=nit,
+            nit=int(nit[k]),
             curve=curves[k].copy(),
             optimum=getattr(problem, "optimum", None),
             wall_s=wall,
