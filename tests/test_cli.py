@@ -108,3 +108,19 @@ def test_demo_prints_tables_4_to_6_beside_the_papers(capsys, tmp_path):
     assert "| SR (%) |" in out and "(94%)" in out
     assert "| p_x* - p_x (mm) |" in out and "(-3.553e-15)" in out  # Table 6, HMFOA's px
     assert "fofly bench --preset paper" in out
+
+
+def test_report_merges_results_files_counting_each_run_once(toy, tmp_path):
+    a, b = tmp_path / "a.jsonl", tmp_path / "b.jsonl"
+    argv = ["bench", "-a", "toy", "-p", "Sphere:dim=3", "--max-iter", "5", "--in-process", "-q"]
+    assert main([*argv, "--runs", "2", "-o", str(a)]) == 0
+    assert main([*argv, "--runs", "3", "-o", str(b)]) == 0
+    assert main(["report", str(a), str(b), "-o", str(tmp_path / "ab"), "--no-figures"]) == 0
+    assert main(["report", str(b), "-o", str(tmp_path / "b"), "--no-figures"]) == 0
+    for name in ("report.md", "functions_d3_m60_t5.csv"):
+        assert (tmp_path / "ab" / name).read_text() == (tmp_path / "b" / name).read_text()
+    assert "3 runs per algorithm" in (tmp_path / "b" / "report.md").read_text()
+    doc = tmp_path / "REPRODUCTION.md"
+    assert main(["report", str(b), "--reproduction", str(doc)]) == 0
+    assert doc.read_text().startswith("# Reproducing Shi et al. (2020) with fofly")
+    assert (tmp_path / "docs" / "figures" / "functions_d3_m60_t5.png").is_file()

@@ -22,6 +22,8 @@ from .grid import (
     preset_names,
 )
 from .progress import Progress
+from .report import write_report
+from .reproduction import write_reproduction
 from .results import ResultsError, ResultsFile, RunRecord, read_results
 
 __all__ = [
@@ -44,4 +46,6 @@ __all__ = [
     "read_results",
     "run_cell",
     "run_grid",
+    "write_report",
+    "write_reproduction",
 ]

@@ -411,7 +411,7 @@ def check_grid(grid: Grid) -> None:
             continue
         seen.add(k)
         try:
-            algorithms.make(
+            algo = algorithms.make(
                 c.algorithm.name,
                 problems[c.problem],
                 pop_size=c.pop_size,
@@ -420,6 +420,9 @@ def check_grid(grid: Grid) -> None:
                 runs=1,
                 **c.algorithm.hyper,
             )
+            close = getattr(algo, "close", None)  # e.g. scipy-de's solver threads
+            if close is not None:
+                close()
         except PluginError as exc:
             raise GridError(f"algorithm {c.algorithm.name!r} cannot be used: {exc}") from None
         except (TypeError, ValueError) as exc:
