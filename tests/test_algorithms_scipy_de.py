@@ -140,3 +140,22 @@ def test_state_dict_is_replayed_into_fresh_solvers():
     c = fofly.algorithms.make("scipy-de", problem, seed=0, **kw)
     with pytest.raises(ValueError, match="did not reproduce its generator state"):
         c.load_state_dict(sd)
+
+
+def test_a_run_that_converges_early_is_padded_and_the_padding_not_counted():
+    """scipy stops a run whose energies are all equal (std 0 <= atol + tol |mean|)."""
+    algo = fofly.algorithms.make(
+        "scipy-de", bounds=(np.zeros(3), np.ones(3)), pop_size=6, max_iter=10, seed=0, runs=2
+    )
+    asks = 0
+    while not algo.stop:
+        X = algo.ask()
+        asks += 1
+        assert X.shape == (2, 6, 3)
+        F = np.zeros(X.shape[:2])  # run 0: a flat function
+        F[1] = X[1].sum(-1)
+        algo.tell(X, F)
+    assert asks == 11 and algo.nit == 10
+    assert algo.results[0].nit == 1 and algo.results[1].nit == 10
+    assert algo.nfev.tolist() == [12, 66]
+    assert _wait_for_no_threads() == []

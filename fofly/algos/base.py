@@ -30,6 +30,7 @@ generator with one call per run (see :meth:`Algorithm._draw`).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any, ClassVar
 
@@ -189,13 +190,14 @@ class Algorithm:
             k = F.argmin(axis=1)  # a NaN, if any, is the argmin
             fk = F[self._arange, k]
             xk = P[self._arange, k]
-        if np.isnan(fk).any():
+        if math.isnan(fk.sum()) and np.isnan(fk).any():  # (the sum is NaN for inf - inf too)
             raise ValueError("F contains NaN; every fitness must be a number")
         self._pending = None
         self._nfev += F.shape[1]
         better = fk < self._best_f
-        np.copyto(self._best_f, fk, where=better)
-        np.copyto(self._best_x, xk, where=better[:, None])
+        if better.any():
+            np.copyto(self._best_f, fk, where=better)
+            np.copyto(self._best_x, xk, where=better[:, None])
         self._tell(P, F)
         self._ntold += 1
 

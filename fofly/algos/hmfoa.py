@@ -114,6 +114,9 @@ class HMFOA(Algorithm):
         self._off = (self._ar * m).astype(np.int32 if R * m < 2**31 else np.intp)
         self._tab = _index_table(m) if m * m * (m + 1) <= _TABLE_LIMIT else None
         self._width = self.upper - self.lower
+        lo, up = self.lower, self.upper
+        same = lo.min() == lo.max() and up.min() == up.max()
+        self._box = (float(lo[0]), float(up[0])) if same else None
 
     def load_state_dict(self, sd: dict[str, Any]) -> None:
         super().load_state_dict(sd)
@@ -209,6 +212,8 @@ class HMFOA(Algorithm):
 
     def _bound(self, X: np.ndarray, i: int) -> np.ndarray:
         """Eq. 21 (or clip) on the (R, D) rows, with fly i's rand6."""
+        if self._box is not None and X.min() >= self._box[0] and X.max() <= self._box[1]:
+            return X  # all inside (a cheap test when every dimension has the same bounds)
         if self._rand6 is None:
             return clip(X, self.lower, self.upper, out=X)
         return rule21(X, self.lower, self.upper, self._rand6[i], self._width)
@@ -242,9 +247,11 @@ class HMFOA(Algorithm):
     def _update(self, i: int, x: np.ndarray, f: np.ndarray) -> None:
         """Eqs. 19-20 for fly i in every run."""
         to_g = f <= self._fg  # eq. 19
-        np.copyto(self._g, i, where=to_g)
-        np.copyto(self._fg, f, where=to_g)
+        if to_g.any():
+            np.copyto(self._g, i, where=to_g)
+            np.copyto(self._fg, f, where=to_g)
         pbf = self._pbf[:, i]
         better = f <= pbf  # eq. 20
-        np.copyto(self._pb[:, i], x, where=better[:, None])
-        np.copyto(pbf, f, where=better)
+        if better.any():
+            np.copyto(self._pb[:, i], x, where=better[:, None])
+            np.copyto(pbf, f, where=better)
