@@ -59,6 +59,15 @@ def test_hmfoa_stalls_far_from_zero_on_the_shifted_sphere():
     assert ((h[:, 700] - h[:, -1]) <= 1e-9 * h[:, -1]).all()  # no progress after t = 700
 
 
+@pytest.mark.slow  # two full HMFOA batches on f8: ~2 x 60 000 sequential fly-steps
+def test_hmfoa_scalar_rand3_reproduces_the_seeds_schaffer_zero_the_vector_does_not():
+    """Not in the spec: the two readings of rand3 differ on f8 (paper: 0 in all 50 runs)."""
+    scalar = run("hmfoa", "Schaffer", runs=3, rand3="scalar")
+    vector = run("hmfoa", "Schaffer", runs=3)
+    assert (scalar.fun == 0.0).all()
+    assert (vector.fun > 1.0).all()
+
+
 def test_hmfoa_realtime_and_generation_updates_differ():
     problem = fofly.make("Sphere", dim=5)
     rt = fofly.minimize(problem, "hmfoa", pop_size=10, max_iter=30, seed=1, runs=2)

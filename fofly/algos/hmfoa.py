@@ -25,8 +25,12 @@ eqs. 19-20 are applied afterwards in fly order.
 Choices, each labelled:
 
 * [INTERP] ``rand5`` is a D-vector (a scalar would put every restart on the diagonal L->U);
-  ``rand3`` is a D-vector by default (``rand3="scalar"`` is the alternative; both contract
-  towards 0).  The paper lists "rand1, rand2, rand3, rand4 and rand6" and omits rand5.
+  ``rand3`` is a D-vector by default (the spec's choice; ``rand3="scalar"`` is the
+  alternative).  The paper lists "rand1, rand2, rand3, rand4 and rand6" and omits rand5.
+  Measured (D = 30, m = 60, T = 1000): the two do *not* behave alike on f7 and f8.  With
+  the vector, 16 of 50 Ackley runs stall near 20.9 and 18 of 20 Schaffer runs end near 5;
+  with a scalar every run reaches 4.4e-16 and 0, as the paper's Table 3 reports (std 0).
+  On f1-f6, the shifted sphere and the IK problem both readings give the same picture.
 * [INTERP] Step 1's ``g`` is the first minimiser.
 * ``bound="rule21"`` (eq. 21, the paper's) by default; ``"clip"`` is an option.  A final
   clip guards floating-point round-off only.
