@@ -77,7 +77,9 @@ def main() -> None:
     print(f"\n1. ask + tell overhead, {RUNS} batched runs, {DIM}-D sphere, pop {POP}")
     print(f"{'algorithm':<13} {'us / evaluation':>16} {'us / iteration':>15}  (median of repeats)")
     for name in ALGORITHMS:
-        iters = 40 if name == "scipy-de" else (60 if name == "hmfoa" else 200)
+        # HMFOA's cost per fly-step changes along the run (eq. 21 is busy while omega is
+        # large): time whole runs; the others cost the same every generation
+        iters = 40 if name == "scipy-de" else (1000 if name == "hmfoa" else 200)
         rows = [overhead(name, iters) for _ in range(args.repeats)]
         per_eval = statistics.median(r[0] for r in rows)
         per_iter = statistics.median(r[1] for r in rows)
