@@ -182,7 +182,8 @@ class Algorithm:
             raise ValueError(
                 f"F must have shape {self._shape(P.shape[:2])}, got {self._shape(F.shape)}"
             )
-        if X.tobytes() != P.tobytes() and not np.array_equal(X, P):  # fast path: same bytes
+        same = X.tobytes() == P.tobytes() if X.size <= 4096 else False  # small: compare bytes
+        if not (same or np.array_equal(X, P)):
             raise ValueError("X differs from the candidates returned by the last ask()")
         if P.shape[1] == 1:
             fk, xk = F[:, 0], P[:, 0]
