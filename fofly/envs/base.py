@@ -18,6 +18,7 @@ Subclasses implement :meth:`Problem._fitness` on validated float64 input.
 
 from __future__ import annotations
 
+import math
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -154,8 +155,8 @@ class Problem(gym.Env):
                 f"X must have shape (..., {self.dim}) for this {self.dim}-D problem, "
                 f"got shape {tuple(X.shape)}"
             )
-        inside = (X >= lo) & (X <= up)  # False for NaN and inf as well
-        if not bool(inside.all()):
+        # NaN and inf fail these comparisons too; two short-circuited tests beat one `&`
+        if not (bool((X >= lo).all()) and bool((X <= up).all())):
             self._raise_bad_value(X)
         return X
 
@@ -191,7 +192,7 @@ class Problem(gym.Env):
         self._best_f = float("inf")
 
     def _record(self, X: Any, F: Any) -> None:
-        n = int(np.prod(F.shape)) if len(F.shape) else 1
+        n = math.prod(F.shape)
         if n == 0:
             return
         self._nfev += n
