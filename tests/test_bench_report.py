@@ -201,5 +201,6 @@ def test_reproduction_document(tmp_path):
     assert "| f2 Rosenbrock | — | — | — | — | — | ✗ 28 vs 0 |" in text
     assert "* HMFOA: f2 (28 vs 0, higher)" in text
     assert "| f1 Sphere | 4.600e-04 → 5 |" in text  # plain -> shifted mean
-    assert "![convergence: Benchmark functions](docs/figures/functions_d30_m60_t1000.png)" in text
+    fig5 = "Figure 5 layout: Benchmark functions"
+    assert f"![{fig5}](docs/figures/functions_d30_m60_t1000.png)" in text
     assert "Of the 2 published means measured here, 1 are within a factor of 10" in text

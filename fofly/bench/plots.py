@@ -55,10 +55,13 @@ def plot_convergence(
     n = len(panels)
     cols = min(4, n)
     rows = math.ceil(n / cols)
-    fig, axes = plt.subplots(
-        rows, cols, figsize=(3.6 * cols + 0.4, 2.9 * rows + 0.6), squeeze=False
-    )
     labels = list(dict.fromkeys(s.algorithm.label for _, stats in panels for s in stats))
+    width = max(3.6 * cols + 0.4, 6.0)
+    ncol = min(len(labels), 7, max(2, int(width // 1.5)))
+    height = 2.9 * rows + 0.5 + 0.2 * math.ceil(len(labels) / ncol)
+    fig, axes = plt.subplots(
+        rows, cols, figsize=(width, height), squeeze=False, layout="constrained"
+    )
     others = [lb for lb in labels if lb not in _LABEL_STYLES]
     styles = dict(_LABEL_STYLES)
     styles |= {lb: (f"C{7 + i % 3}", ":") for i, lb in enumerate(others)}
@@ -81,8 +84,8 @@ def plot_convergence(
     fig.legend(
         [handles[lb] for lb in labels],
         labels,
-        loc="lower center",
-        ncol=min(7, len(labels)),
+        loc="outside lower center",
+        ncol=ncol,
         fontsize=8,
     )
     sup = title or ""
@@ -90,7 +93,6 @@ def plot_convergence(
         f"{' — ' if sup else ''}values below {floor:.3g} drawn at log10 = {math.log10(floor):.2f}"
     )
     fig.suptitle(sup, fontsize=9)
-    fig.tight_layout(rect=(0, 0.07 if rows == 1 else 0.04, 1, 0.95))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110, metadata={"Software": None})

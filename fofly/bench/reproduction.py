@@ -56,9 +56,22 @@ def _direction(measured: float, published: float) -> str:
 class _Results:
     """Look-ups into the report's sections by problem and algorithm."""
 
-    def __init__(self, sections: list[Section]) -> None:
+    def __init__(self, sections: list[Section], records: list[RunRecord]) -> None:
         self.sections = sections
         self.paper_settings = (30, 60, 1000)
+        self.finals: dict[tuple[str, str], list[float]] = {}
+        for r in records:
+            dim = r.problem["kwargs"].get("dim")
+            plain = set(r.problem["kwargs"]) == {"dim"} and not r.hyper
+            if plain and (dim, r.pop_size, r.max_iter) == self.paper_settings:
+                name = r.problem["id"].split("/", 1)[-1].removesuffix("-v0")
+                self.finals.setdefault((name, r.algorithm), []).append(r.best_f)
+
+    def hits(self, fkey: str, algo: str) -> tuple[int, int, float | None]:
+        """(runs ending at <= TINY, runs, median of the others) on the plain function."""
+        f = sorted(self.finals.get((_FKEYS[fkey], algo), []))
+        rest = [v for v in f if v > TINY]
+        return len(f) - len(rest), len(f), rest[len(rest) // 2] if rest else None
 
     def _find(self, title: str, name: str, algo: str) -> Stats | None:
         for sec in self.sections:
@@ -183,6 +196,16 @@ def _account(res: _Results, bad: dict[str, list[str]], threshold: float) -> list
             "contraction towards the origin, which is exactly where seven of the eight "
             "Table 2 functions have their optimum; repeated contractions underflow to 0."
         )
+        stalls = []
+        for k in paper.TABLE3:
+            hit, n, median = res.hits(k, "hmfoa")
+            if n and hit < n and k != "f2":
+                stalls.append(f"{k} {hit} of {n} (median of the others {fmt(median)})")
+        if stalls:
+            out[-1] += (
+                " Where the contraction does not get there, HMFOA stalls; runs that end at "
+                f"≤ {TINY:g}: {', '.join(stalls)}."
+            )
         out.append("")
     worse = {a: _worse_when_shifted(res, a) for a in ALGORITHMS}
     pairs = {
@@ -372,7 +395,7 @@ def write_reproduction(
     path = Path(path)
     figs = Path(fig_dir) if fig_dir is not None else path.parent / "docs" / "figures"
     sections = build_sections(records, threshold)
-    res = _Results(sections)
+    res = _Results(sections, records)
     verdicts, bad = _verdict_table(res)
     n = len(records)
     md: list[Any] = [
@@ -408,10 +431,18 @@ def write_reproduction(
         md += [f"## {sec.title}", ""]
         for t in sec.tables:
             md.append(t.markdown())
-        fig = plot_convergence(sec.panels, figs / f"{sec.slug}.png", floor=floor, title=sec.title)
+        number = "6" if any(e.problem.is_ik for e in sec.stats) else "5"
+        caption = f"Figure {number} layout: {sec.title}"
+        fig = plot_convergence(sec.panels, figs / f"{sec.slug}.png", floor=floor, title=caption)
         written.append(fig)
         rel = os.path.relpath(fig, path.parent).replace(os.sep, "/")
-        md += [f"![convergence: {sec.title}]({rel})", ""]
+        md += [
+            f"![{caption}]({rel})",
+            "",
+            f"*{caption}: log10 of the mean best-so-far fitness over the runs against the "
+            "iteration (0 = after initialisation), one line per algorithm.*",
+            "",
+        ]
     md += ["## What reproduces and what does not", ""]
     md += _account(res, bad, threshold)
     md += [
