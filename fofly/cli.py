@@ -224,7 +224,9 @@ def _add_bench(sub) -> None:
         default=None,
         help="population (the paper's: 60 for functions, 100 for IK)",
     )
-    p.add_argument("--dim", type=_positive_int, default=30, help="D of the functions (30)")
+    p.add_argument(
+        "--dim", type=_positive_int, default=30, help="D of the --problems functions (30)"
+    )
     p.add_argument(
         "--batch",
         type=_positive_int,

@@ -109,7 +109,9 @@ class Table:
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(self.csv_header)
         for row in self.csv_rows:
-            w.writerow(["" if v is None else (repr(v) if isinstance(v, float) else v) for v in row])
+            w.writerow(
+                ["" if v is None else (repr(float(v)) if isinstance(v, float) else v) for v in row]
+            )
         return buf.getvalue()
 
 
@@ -125,9 +127,9 @@ class Section:
 
 
 def _algo_order(algos: Iterable[AlgorithmSpec]) -> list[AlgorithmSpec]:
-    def key(a: AlgorithmSpec) -> tuple[int, str]:
+    def key(a: AlgorithmSpec) -> tuple[float, str]:
         rank = ALGORITHMS.index(a.name) if a.name in ALGORITHMS else len(ALGORITHMS)
-        return (rank if not a.hyper else rank + 0.5, a.label)  # type: ignore[return-value]
+        return (rank + (0.5 if a.hyper else 0.0), a.label)
 
     return sorted(set(algos), key=key)
 
