@@ -166,15 +166,8 @@ class ChainKernel:
 
         ``q`` is float64 (numpy or torch); ``layout`` forces ``"first"`` or ``"last"``.
         """
-        lead = tuple(q.shape[:-1])
-        flat = q.reshape(-1, self.dof)
-        is_t = isinstance(q, torch.Tensor)
-        cpu = not is_t or q.device.type == "cpu"
-        if layout is None:
-            layout = "first" if cpu else "last"
+        lead, flat, is_t, layout = self._prepare(q, layout)
         if layout == "first":
-            if is_t and not cpu:
-                raise ValueError("the batch-first numpy layout needs CPU input")
             qn = flat.detach().numpy() if is_t else flat
             out = self._first_np(np.ascontiguousarray(qn))
             out = torch.from_numpy(np.asarray(out)) if is_t else out
@@ -182,9 +175,19 @@ class ChainKernel:
             qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
             out = self._last_torch(qt).permute(2, 0, 1)
             out = out if is_t else out.numpy()
-        else:
-            raise ValueError(f"layout must be 'first', 'last' or None, got {layout!r}")
         return out.reshape(*lead, 3, 4)
+
+    def _prepare(self, q: Any, layout: str | None) -> tuple[tuple[int, ...], Any, bool, str]:
+        """(leading shape, q as (B, dof), is torch, the layout to run), checked."""
+        is_t = isinstance(q, torch.Tensor)
+        cpu = not is_t or q.device.type == "cpu"
+        if layout is None:
+            layout = "first" if cpu else "last"
+        if layout not in ("first", "last"):
+            raise ValueError(f"layout must be 'first', 'last' or None, got {layout!r}")
+        if layout == "first" and not cpu:
+            raise ValueError("the batch-first numpy layout needs CPU input")
+        return tuple(q.shape[:-1]), q.reshape(-1, self.dof), is_t, layout
 
     def fitness(
         self, q: Any, target34: np.ndarray, weights34: np.ndarray, *, layout: str | None = None
@@ -195,23 +198,14 @@ class ChainKernel:
         4)``; ``weights34`` is one (3, 4) numpy array; ``layout`` forces one as in
         :meth:`pose34`.
         """
-        lead = tuple(q.shape[:-1])
-        flat = q.reshape(-1, self.dof)
-        is_t = isinstance(q, torch.Tensor)
-        cpu = not is_t or q.device.type == "cpu"
-        if layout is None:
-            layout = "first" if cpu else "last"
+        lead, flat, is_t, layout = self._prepare(q, layout)
         if layout == "first":
-            if not cpu:
-                raise ValueError("the batch-first numpy layout needs CPU input")
             qn = flat.detach().numpy() if is_t else flat
             M = self._first_np(np.ascontiguousarray(qn)).reshape(*lead, 3, 4)
             D = np.abs(M - target34)
             # einsum, unlike a BLAS matmul, sums each row alike whatever the batch shape
             F = np.einsum("...k,k->...", D.reshape(*D.shape[:-2], 12), weights34.reshape(12))
             return torch.from_numpy(np.asarray(F)) if is_t else F
-        if layout != "last":
-            raise ValueError(f"layout must be 'first', 'last' or None, got {layout!r}")
         qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
         M = self._last_torch(qt).reshape(3, 4, *lead)  # batch-last: no transpose copies
         tt = torch.tensor(target34, dtype=torch.float64, device=qt.device)
