@@ -204,3 +204,31 @@ def test_reproduction_document(tmp_path):
     fig5 = "Figure 5 layout: Benchmark functions"
     assert f"![{fig5}](docs/figures/functions_d30_m60_t1000.png)" in text
     assert "Of the 2 published means measured here, 1 are within a factor of 10" in text
+
+
+def test_reproduction_compares_hmfoas_two_rand3_readings(tmp_path):
+    from fofly.bench.reproduction import write_reproduction
+
+    recs = []
+    for s in range(2):  # vector: Ackley runs 1e-15 and 21 (mean 10.5); scalar: 4.4e-16 both
+        recs.append(
+            _rec([1e-15, 21.0][s], s, algorithm="hmfoa", problem="fofly/Ackley-v0", max_iter=1000)
+        )
+        recs.append(
+            _rec(
+                4.4e-16,
+                s,
+                algorithm="hmfoa",
+                problem="fofly/Ackley-v0",
+                max_iter=1000,
+                hyper={"rand3": "scalar"},
+            )
+        )
+    path = tmp_path / "REPRODUCTION.md"
+    write_reproduction(recs, path, threshold=1e-9)
+    text = path.read_text()
+    assert "HMFOA's rand3: a D-vector or a scalar" in text
+    assert "f7 10.5 → 4.400e-16 (paper 8.882e-16)" in text
+    # without the scalar runs the paragraph is not written
+    write_reproduction(recs[::2], path, threshold=1e-9)
+    assert "HMFOA's rand3" not in path.read_text()

@@ -73,7 +73,9 @@ class _Results:
         rest = [v for v in f if v > TINY]
         return len(f) - len(rest), len(f), rest[len(rest) // 2] if rest else None
 
-    def _find(self, title: str, name: str, algo: str) -> Stats | None:
+    def _find(
+        self, title: str, name: str, algo: str, hyper: dict[str, Any] | None = None
+    ) -> Stats | None:
         for sec in self.sections:
             if sec.title != title:
                 continue
@@ -82,11 +84,11 @@ class _Results:
                 if (dim, exp.pop_size, exp.max_iter) != self.paper_settings:
                     continue
                 if exp.problem.name == name and set(exp.problem.kwargs) == {"dim"}:
-                    return stats.get(AlgorithmSpec(algo))
+                    return stats.get(AlgorithmSpec(algo, hyper or {}))
         return None
 
-    def plain(self, fkey: str, algo: str) -> Stats | None:
-        return self._find("Benchmark functions", _FKEYS[fkey], algo)
+    def plain(self, fkey: str, algo: str, hyper: dict[str, Any] | None = None) -> Stats | None:
+        return self._find("Benchmark functions", _FKEYS[fkey], algo, hyper)
 
     def shifted(self, fkey: str, algo: str) -> Stats | None:
         return self._find("Shifted functions", f"Shifted{_FKEYS[fkey]}", algo)
@@ -164,6 +166,63 @@ def _count(marks: Iterable[str]) -> dict[str, int]:
     return out
 
 
+_RAND3_SCALAR = (
+    "fofly bench --preset paper -a hmfoa:rand3=scalar -o results/hmfoa-rand3-scalar.jsonl"
+)
+
+
+def _has_rand3_scalar(records: list[RunRecord]) -> bool:
+    return any(r.algorithm == "hmfoa" and r.hyper == {"rand3": "scalar"} for r in records)
+
+
+def _variant_commands(records: list[RunRecord]) -> list[str]:
+    return [_RAND3_SCALAR] if _has_rand3_scalar(records) else []
+
+
+def _results_files(records: list[RunRecord]) -> list[str]:
+    files = ["results/paper.jsonl"]
+    return [*files, "results/hmfoa-rand3-scalar.jsonl"] if _has_rand3_scalar(records) else files
+
+
+def _rand3_account(res: _Results) -> list[str]:
+    """HMFOA's two readings of rand3 (spec §7 [INTERP]), when both were run."""
+    scalar = {"rand3": "scalar"}
+    pairs = {
+        k: (v, s)
+        for k in paper.TABLE3
+        if (v := res.plain(k, "hmfoa")) is not None
+        and (s := res.plain(k, "hmfoa", scalar)) is not None
+    }
+    if not pairs:
+        return []
+    rows = ", ".join(
+        f"{k} {fmt(v.mean)} → {fmt(s.mean)} (paper {fmt(paper.TABLE3[k]['HMFOA']['Mean'])})"
+        for k, (v, s) in pairs.items()
+    )
+    ik_v, ik_s = res.ik("hmfoa"), None
+    for sec in res.sections:
+        for exp, stats in sec.stats.items():
+            if (exp.problem.name, exp.pop_size, exp.max_iter) == ("YuMiIK", 100, 1000):
+                ik_s = stats.get(AlgorithmSpec("hmfoa", scalar)) or ik_s
+    ik = ""
+    if ik_v is not None and ik_s is not None:
+        ik = (
+            f" On the IK problem: mean {fmt(ik_v.mean)} → {fmt(ik_s.mean)}, SR {ik_v.sr:.0f}% → "
+            f"{ik_s.sr:.0f}% (paper {fmt(paper.TABLE4['HMFOA']['Mean'])}, "
+            f"{paper.TABLE4['HMFOA']['SR_percent']}%)."
+        )
+    return [
+        "**HMFOA's rand3: a D-vector or a scalar (spec §7 [INTERP]).** The paper lists rand3 "
+        'with the scalar branch draws rand1, rand2, rand4 as "random variables on [0, 1]"; '
+        'the spec reads it as a D-vector (fofly\'s default, `rand3="vector"`) and expects the '
+        "two to behave alike. They do not. Mean, vector → scalar (`HMFOA[rand3=scalar]`): "
+        f"{rows}.{ik} The scalar reading contracts the whole best point by one factor, "
+        "keeping its direction, and reproduces the paper's f7 and f8 rows; the default stays "
+        "the spec's until the original code settles it.",
+        "",
+    ]
+
+
 def _account(res: _Results, bad: dict[str, list[str]], threshold: float) -> list[str]:
     out: list[str] = []
     marks = [
@@ -207,6 +266,7 @@ def _account(res: _Results, bad: dict[str, list[str]], threshold: float) -> list
                 f"≤ {TINY:g}: {', '.join(stalls)}."
             )
         out.append("")
+    out += _rand3_account(res)
     worse = {a: _worse_when_shifted(res, a) for a in ALGORITHMS}
     pairs = {
         a: sum(res.plain(k, a) is not None and res.shifted(k, a) is not None for k in paper.TABLE3)
@@ -411,7 +471,8 @@ def write_reproduction(
         "",
         "```bash",
         "fofly bench --preset paper -o results/paper.jsonl        # Tables 3, 4 + shifted",
-        "fofly report results/paper.jsonl --reproduction REPRODUCTION.md",
+        *_variant_commands(records),
+        f"fofly report {' '.join(_results_files(records))} --reproduction REPRODUCTION.md",
         "```",
         "",
         "Every run's seed is recorded; run k of every cell uses seed k (0-49), so any row can "
