@@ -442,6 +442,14 @@ def _check_threshold(threshold: Any) -> float:
     return float(threshold)
 
 
+def require_runs(records: Iterable[RunRecord]) -> list[RunRecord]:
+    """The records as a list; ``ResultsError`` when there are none to report on."""
+    records = list(records)
+    if not records:
+        raise ResultsError("the results hold no runs: nothing to report")
+    return records
+
+
 def write_report(
     records: Iterable[RunRecord],
     out_dir: str | os.PathLike[str],
@@ -451,9 +459,7 @@ def write_report(
     floor: float = DEFAULT_FLOOR,
 ) -> list[Path]:
     """Write ``report.md``, one CSV per table and one PNG per section into ``out_dir``."""
-    records = list(records)
-    if not records:
-        raise ResultsError("the results hold no runs: nothing to report")
+    records = require_runs(records)
     sections = build_sections(records, threshold)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)

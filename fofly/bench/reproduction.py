@@ -21,8 +21,8 @@ from .. import paper
 from ..envs.functions import FUNCTIONS
 from .grid import ALGORITHMS, AlgorithmSpec, display_name
 from .plots import DEFAULT_FLOOR, plot_convergence
-from .report import Section, build_sections, fmt
-from .results import ResultsError, RunRecord
+from .report import Section, build_sections, fmt, require_runs
+from .results import RunRecord
 from .stats import DEFAULT_SR_THRESHOLD, Stats
 
 __all__ = ["FACTOR", "TINY", "verdict", "write_reproduction"]
@@ -449,9 +449,7 @@ def write_reproduction(
     floor: float = DEFAULT_FLOOR,
 ) -> list[Path]:
     """Write the reproduction document and its figures; returns [document, *figures]."""
-    records = list(records)
-    if not records:
-        raise ResultsError("the results hold no runs: nothing to report")
+    records = require_runs(records)
     path = Path(path)
     figs = Path(fig_dir) if fig_dir is not None else path.parent / "docs" / "figures"
     sections = build_sections(records, threshold)
