@@ -40,8 +40,8 @@ def _algorithm(
     algorithm: Any, problem: Any, settings: dict[str, Any], hyper: dict[str, Any]
 ) -> tuple[Algorithm, bool]:
     """The algorithm instance and whether ``minimize`` built it (and so may close it)."""
+    given = {k: v for k, v in settings.items() if v is not None}
     if isinstance(algorithm, Algorithm):
-        given = {k: v for k, v in settings.items() if v is not None}
         if given or hyper:
             raise TypeError(
                 "algorithm is already an instance; pass pop_size, max_iter, seed, runs and "
@@ -60,8 +60,7 @@ def _algorithm(
             "algorithm must be a registry name (see fofly.algorithms.available()), an "
             f"Algorithm subclass or an instance; got {algorithm!r}"
         )
-    kwargs = {k: v for k, v in settings.items() if v is not None}
-    return cls(problem, **kwargs, **hyper), True
+    return cls(problem, **given, **hyper), True
 
 
 def _squeeze(algo: Algorithm, a: np.ndarray) -> Any:
