@@ -14,12 +14,25 @@ from __future__ import annotations
 import importlib
 from typing import Any
 
-from . import algorithms, envs
+from . import algorithms, envs, errors
 from .envs import Problem
+from .errors import ArgumentTypeError, FoflyError, UnknownNameError
 
 __version__ = "0.1.0"
 
-__all__ = ["Problem", "__version__", "algorithms", "envs", "make", "minimize", "robots", "testing"]
+__all__ = [
+    "FoflyError",
+    "Problem",
+    "UnknownNameError",
+    "__version__",
+    "algorithms",
+    "envs",
+    "errors",
+    "make",
+    "minimize",
+    "robots",
+    "testing",
+]
 
 _LAZY_MODULES = {"robots", "testing", "bench"}
 
@@ -33,13 +46,12 @@ def make(env_id: str, **kwargs: Any) -> Problem:
     import gymnasium as gym
 
     if not isinstance(env_id, str):
-        raise TypeError(f"env_id must be a str, got {type(env_id).__name__}")
+        raise ArgumentTypeError(f"env_id must be a str, got {type(env_id).__name__}")
     full = env_id if "/" in env_id else f"fofly/{env_id}"
     if not full.rsplit("-v", 1)[-1].isdigit():
         full += "-v0"
     if full not in gym.registry:
-        known = ", ".join(sorted(k.split("/", 1)[1] for k in envs.problem_ids()))
-        raise ValueError(f"unknown problem {env_id!r}; known: {known}")
+        raise UnknownNameError("problem", env_id, (k.split("/", 1)[1] for k in envs.problem_ids()))
     return gym.make(full, **kwargs).unwrapped
 
 

@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
 
+from .errors import FoflyError, UnknownNameError
+
 __all__ = [
     "DISABLE_AUTOLOAD_ENV",
     "PluginConflictError",
@@ -37,15 +39,12 @@ _OWN_DIST = "fofly"
 _RUNTIME = "<runtime>"
 
 
-class PluginError(LookupError):
+class PluginError(FoflyError, LookupError):
     """Base class of registry errors."""
 
 
-class UnknownPluginError(PluginError, KeyError):
+class UnknownPluginError(PluginError, UnknownNameError, KeyError):
     """No plugin of that name is registered."""
-
-    def __str__(self) -> str:  # KeyError would repr() the message
-        return str(self.args[0])
 
 
 class PluginConflictError(PluginError):
@@ -142,8 +141,7 @@ class Registry:
         infos = self._scan()
         key = name.lower()
         if key not in infos:
-            known = ", ".join(sorted(infos)) or "none"
-            raise UnknownPluginError(f"unknown {self.kind} {name!r}; known: {known}")
+            raise UnknownPluginError(self.kind, name, infos)
         info = infos[key]
         if info.status == "conflict":
             raise PluginConflictError(info.error)
@@ -194,7 +192,12 @@ class Registry:
         """Remove a name registered in-process with :meth:`register`."""
         key = name.lower()
         if key not in self._runtime:
-            raise UnknownPluginError(f"{self.kind} {name!r} was not registered in-process")
+            raise UnknownPluginError(
+                self.kind,
+                name,
+                self._runtime,
+                message=f"{self.kind} {name!r} was not registered in-process",
+            )
         del self._runtime[key]
         self._objects.pop(key, None)
         self.refresh()

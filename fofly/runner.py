@@ -17,7 +17,7 @@ import numpy as np
 from scipy.optimize import OptimizeResult
 
 from ._seeding import Seed
-from .algos.base import Algorithm
+from .algorithms.base import Algorithm
 
 __all__ = ["minimize"]
 
@@ -86,7 +86,7 @@ def minimize(
         A fofly problem, a Gymnasium env wrapping one (``.unwrapped`` is used) or a problem
         id for :func:`fofly.make` (``"Sphere"``, ``"fofly/Rastrigin-v0"``).
     algorithm:
-        A registry name (``"hmfoa"``), an :class:`~fofly.algos.Algorithm` subclass, or an
+        A registry name (``"hmfoa"``), an :class:`~fofly.algorithms.Algorithm` subclass, or an
         instance (then the settings below belong to its constructor, not here).
     pop_size, max_iter, seed, runs, **hyper:
         Passed to the algorithm (``max_iter`` defaults to the algorithm's 1000).

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from .algos.base import Algorithm
+from .algorithms.base import Algorithm
 from .envs.base import Problem
 
 __all__ = ["CheckProblem", "check_algorithm"]

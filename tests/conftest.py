@@ -7,6 +7,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
+from helpers.toy import registered
 
 ROOT = Path(__file__).resolve().parents[1]
 PLUGIN = ROOT / "examples" / "plugin"
@@ -62,3 +63,10 @@ def example_plugin(fake_site, monkeypatch):
     yield project
     for mod in [m for m in sys.modules if m.startswith("fofly_example_plugin")]:
         del sys.modules[mod]
+
+
+@pytest.fixture
+def toy():
+    """The ``toy`` test algorithm registered in this process for the test."""
+    with registered() as name:
+        yield name

@@ -23,7 +23,6 @@ from .grid import (
 )
 from .progress import Progress
 from .report import write_report
-from .reproduction import write_reproduction
 from .results import ResultsError, ResultsFile, RunRecord, read_results
 
 __all__ = [
@@ -47,5 +46,4 @@ __all__ = [
     "run_cell",
     "run_grid",
     "write_report",
-    "write_reproduction",
 ]

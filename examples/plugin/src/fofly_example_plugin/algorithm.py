@@ -12,7 +12,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from fofly.algos import Algorithm
+from fofly.algorithms import Algorithm
 
 
 class RandomSearch(Algorithm):

@@ -170,7 +170,7 @@ def test_plot_of_exact_zeros_draws_them_at_the_floor(tmp_path):
 
 
 def test_verdicts_by_hand():
-    from fofly.bench.reproduction import verdict
+    from fofly.paper.reproduction import verdict
 
     assert verdict(4.8e-4, 4.6e-4) == ("✓", "×1")
     assert verdict(2.0, 0.25) == ("✓", "×8")
@@ -182,7 +182,7 @@ def test_verdicts_by_hand():
 
 
 def test_reproduction_document(tmp_path):
-    from fofly.bench.reproduction import write_reproduction
+    from fofly.paper.reproduction import write_reproduction
 
     recs = []
     for s in range(2):  # FOA on f1 at the paper's settings: mean 4.6e-4 (paper 4.62e-4)
@@ -207,7 +207,7 @@ def test_reproduction_document(tmp_path):
 
 
 def test_reproduction_compares_hmfoas_two_rand3_readings(tmp_path):
-    from fofly.bench.reproduction import write_reproduction
+    from fofly.paper.reproduction import write_reproduction
 
     recs = []
     for s in range(2):  # vector: Ackley runs 1e-15 and 21 (mean 10.5); scalar: 4.4e-16 both

@@ -15,11 +15,11 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
 
-from .execute import run_grid
-from .grid import build_grid
-from .report import build_sections
-from .results import read_results
-from .stats import DEFAULT_SR_THRESHOLD
+from ..bench.execute import run_grid
+from ..bench.grid import build_grid
+from ..bench.report import build_sections
+from ..bench.results import read_results
+from ..bench.stats import DEFAULT_SR_THRESHOLD
 
 __all__ = ["DEMO_ALGORITHMS", "FULL_COMMAND", "run_demo"]
 

@@ -18,12 +18,12 @@ from pathlib import Path
 from typing import Any
 
 from .. import paper
+from ..bench.grid import ALGORITHMS, AlgorithmSpec, display_name
+from ..bench.plots import DEFAULT_FLOOR, plot_convergence
+from ..bench.report import Section, build_sections, fmt, require_runs
+from ..bench.results import RunRecord
+from ..bench.stats import DEFAULT_SR_THRESHOLD, Stats
 from ..envs.functions import FUNCTIONS
-from .grid import ALGORITHMS, AlgorithmSpec, display_name
-from .plots import DEFAULT_FLOOR, plot_convergence
-from .report import Section, build_sections, fmt, require_runs
-from .results import RunRecord
-from .stats import DEFAULT_SR_THRESHOLD, Stats
 
 __all__ = ["FACTOR", "TINY", "verdict", "write_reproduction"]
 

@@ -3,17 +3,10 @@
 from __future__ import annotations
 
 import pytest
-from test_bench_toy import registered
 
 from fofly import bench
 from fofly.bench.report import fmt
 from fofly.cli import main
-
-
-@pytest.fixture
-def toy():
-    with registered() as name:
-        yield name
 
 
 def _fail(argv, capsys):

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import fofly
-from fofly.algos.hmfoa import HMFOA, _index_table, _map_allowed
+from fofly.algorithms.hmfoa import HMFOA, _index_table, _map_allowed
 
 
 def _rule21(x, L, U, rand6):
@@ -126,7 +126,7 @@ def test_pair_positions_are_uniform_over_distinct_ordered_pairs():
 def test_large_swarm_without_the_table_gives_the_same_run(monkeypatch):
     problem = fofly.make("Sphere", dim=4)
     with_table = fofly.minimize(problem, "hmfoa", pop_size=8, max_iter=15, seed=1, runs=3)
-    monkeypatch.setattr("fofly.algos.hmfoa._TABLE_LIMIT", 0)
+    monkeypatch.setattr("fofly.algorithms.hmfoa._TABLE_LIMIT", 0)
     computed = fofly.minimize(problem, "hmfoa", pop_size=8, max_iter=15, seed=1, runs=3)
     assert computed.algorithm._tab is None
     assert np.array_equal(with_table.history, computed.history)

@@ -4,7 +4,7 @@ Spec §5.  The original paper was not available; the only description is the see
 of the individuals in a swarm fly toward the local optimal solution, and the others fly
 randomly; the perturbation amplification factor omega is 0.3".
 
-[RECON] FOA exactly as :mod:`fofly.algos.foa` (init zone ``[0, 10]``, ``S = 1 / Dist``,
+[RECON] FOA exactly as :mod:`fofly.algorithms.foa` (init zone ``[0, 10]``, ``S = 1 / Dist``,
 generation-synchronous strict vision, bound rule), except the osphresis step:
 
 * local flies (``i = 1 .. floor(local * m)``): ``X_i = X_axis + omega * h * U(-1, 1)^D``

@@ -3,7 +3,7 @@
 Spec §6.  Only the abstract was available: "two sign parameters are added into the original
 FOA to consider not only the positive side of the search space, but also the whole".
 
-[RECON] "quadrant signs" (low-to-medium confidence): FOA exactly as :mod:`fofly.algos.foa`,
+[RECON] "quadrant signs" (low-to-medium confidence): FOA exactly as :mod:`fofly.algorithms.foa`,
 except the smell judgement value
 
     ``S_ij = sgn(X_ij) * sgn(Y_ij) / Dist_ij``,  with ``sgn(0) := +1``,

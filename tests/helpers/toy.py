@@ -1,4 +1,4 @@
-"""A small ask/tell algorithm for the bench tests (importable by worker processes).
+"""ToyAlgo: a small ask/tell algorithm for the bench tests (importable by worker processes).
 
 ``ToyAlgo`` is a shrinking random search: the initialisation samples the box, then every
 iteration samples ``pop_size`` points around the best-so-far in a box that shrinks by
@@ -14,10 +14,9 @@ from contextlib import contextmanager
 from typing import ClassVar
 
 import numpy as np
-import pytest
 
 import fofly
-from fofly.algos.base import Algorithm
+from fofly.algorithms.base import Algorithm
 
 
 class ToyAlgo(Algorithm):
@@ -62,24 +61,3 @@ def registered() -> Iterator[str]:
         yield "toy"
     finally:
         fofly.algorithms.unregister("toy")
-
-
-@pytest.fixture
-def toy():
-    with registered() as name:
-        yield name
-
-
-def test_toy_batched_runs_equal_single_runs(toy):
-    p = fofly.make("Sphere", dim=4)
-
-    def run(seeds):
-        a = fofly.algorithms.make("toy", p, pop_size=5, max_iter=6, seed=seeds, runs=len(seeds))
-        while not a.stop:
-            X = a.ask()
-            a.tell(X, p.evaluate(X))
-        return a.best_f
-
-    both = run([3, 4])
-    assert both[0] == run([3])[0] and both[1] == run([4])[0]
-    assert both[0] != both[1]

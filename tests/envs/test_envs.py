@@ -197,7 +197,7 @@ class TestBadInput:
             gym.make("fofly/ShiftedSphere-v0", rotation=True)
 
     def test_unknown_problem(self):
-        with pytest.raises(ValueError, match=r"unknown problem 'Spher'; known: .*Sphere"):
+        with pytest.raises(LookupError, match=r"unknown problem 'Spher'; known: .*Sphere"):
             fofly.make("Spher")
 
     def test_reset_options_refused_by_functions(self, p):

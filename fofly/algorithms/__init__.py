@@ -1,4 +1,5 @@
-"""The optimiser registry: entry-point group ``fofly.algorithms``.
+"""Optimisers: the registry face (entry-point group ``fofly.algorithms``), the base class and
+one module per algorithm.
 
 >>> import fofly
 >>> sorted(fofly.algorithms.available())[:3]
@@ -10,7 +11,7 @@ A third-party package adds an optimiser by declaring, in its own ``pyproject.tom
     [project.entry-points."fofly.algorithms"]
     my-algo = "my_package.module:MyAlgorithm"
 
-where ``MyAlgorithm`` subclasses :class:`fofly.algos.Algorithm`.  In a script,
+where ``MyAlgorithm`` subclasses :class:`fofly.algorithms.Algorithm`.  In a script,
 ``fofly.algorithms.register("my-algo", MyAlgorithm)`` does the same for this process.
 Set ``FOFLY_DISABLE_PLUGIN_AUTOLOAD=1`` to ignore third-party entry points.
 """
@@ -19,9 +20,19 @@ from __future__ import annotations
 
 from typing import Any
 
-from .registry import PluginInfo, Registry
+from ..registry import PluginInfo, Registry
+from .base import Algorithm, resolve_bounds
 
-__all__ = ["REGISTRY", "available", "get", "make", "register", "unregister"]
+__all__ = [
+    "REGISTRY",
+    "Algorithm",
+    "available",
+    "get",
+    "make",
+    "register",
+    "resolve_bounds",
+    "unregister",
+]
 
 REGISTRY = Registry("fofly.algorithms", "algorithm")
 

@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from test_bench_toy import registered
 
 import fofly
 from fofly import bench
@@ -21,12 +20,6 @@ from fofly.bench.results import FORMAT, decode_curve, encode_curve
 from fofly.cli import main
 
 SMALL = ["Sphere:dim=4", "Ackley:dim=3"]
-
-
-@pytest.fixture
-def toy():
-    with registered() as name:
-        yield name
 
 
 def _numbers(records):

@@ -8,7 +8,7 @@ import pytest
 from scipy.optimize import OptimizeResult
 
 import fofly
-from fofly.algos.hmfoa import HMFOA
+from fofly.algorithms.hmfoa import HMFOA
 
 
 def test_result_fields_for_one_run():
@@ -123,7 +123,7 @@ def test_minimize_tells_a_pending_ask_of_a_restored_state():
 
 
 def test_bad_arguments():
-    with pytest.raises(ValueError, match="unknown problem 'Spere'; known: "):
+    with pytest.raises(fofly.UnknownNameError, match="unknown problem 'Spere'; known: "):
         fofly.minimize("Spere", "hmfoa")
     with pytest.raises(LookupError, match=r"unknown algorithm 'hmfo'; known: .*hmfoa"):
         fofly.minimize("Sphere", "hmfo")

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import fofly
-from fofly.algos import Algorithm
+from fofly.algorithms import Algorithm
 from fofly.testing import check_algorithm
 
 BUILTINS = ["foa", "lgms-foa", "ae-lgms-foa", "ifoa", "sfoa", "hmfoa", "scipy-de"]

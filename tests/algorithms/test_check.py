@@ -7,7 +7,7 @@ from typing import ClassVar
 import numpy as np
 import pytest
 
-from fofly.algos import Algorithm
+from fofly.algorithms import Algorithm
 from fofly.testing import CheckProblem, check_algorithm
 
 

@@ -26,7 +26,7 @@ def _module(site, name, body):
 
 
 GOOD = """
-    from fofly.algos import Algorithm
+    from fofly.algorithms import Algorithm
 
     class Good(Algorithm):
         name = "good"
@@ -42,7 +42,7 @@ def test_builtins_are_declared_in_fofly_metadata():
     assert BUILTINS <= set(av)
     for name in BUILTINS:
         assert av[name].dist == "fofly"
-        assert av[name].value.startswith("fofly.algos.")
+        assert av[name].value.startswith("fofly.algorithms.")
 
 
 def test_available_reads_metadata_without_importing(fake_site):
@@ -129,7 +129,7 @@ def test_the_environment_variable_switches_plugin_autoloading_off(fake_site, mon
 
 
 def test_register_in_process():
-    from fofly.algos.foa import FOA
+    from fofly.algorithms.foa import FOA
 
     class MyFOA(FOA):
         name = "my-foa"

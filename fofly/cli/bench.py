@@ -1,0 +1,117 @@
+"""``fofly bench``: run a grid of algorithms x problems x seeds into a results file."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .args import UsageError, nonneg_int, positive_int, threshold
+from .report import report
+
+
+def _grid(args: argparse.Namespace):
+    from fofly import bench
+
+    common = {"runs": args.runs, "seed": args.seed, "max_iter": args.max_iter}
+    common |= {"pop_size": args.pop_size, "batch": args.batch}
+    if args.preset and args.problems:
+        raise UsageError("give either --preset or --problems, not both")
+    if args.preset:
+        grid = bench.Grid([])
+        for name in args.preset:
+            grid = grid + bench.preset_grid(name, algorithms=args.algorithms, **common)
+        return grid
+    if not args.problems:
+        raise UsageError("give a --preset or a list of --problems")
+    if not args.algorithms:
+        raise UsageError("give --algorithms for --problems (e.g. --algorithms hmfoa scipy-de)")
+    return bench.build_grid(args.algorithms, args.problems, dim=args.dim, **common)
+
+
+def _default_results(args: argparse.Namespace) -> str:
+    return f"results/{'+'.join(args.preset) if args.preset else 'bench'}.jsonl"
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from fofly import bench
+
+    grid = _grid(args)
+    path = args.results or _default_results(args)
+    if args.scheduler is not None:
+        executor = "dask"
+    elif args.in_process:
+        executor = "inline"
+    else:
+        executor = "process"
+    summary = bench.run_grid(
+        grid,
+        path,
+        executor=executor,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        quiet=args.quiet,
+    )
+    if not args.quiet:
+        print(summary, file=sys.stderr)
+    if args.report:
+        return report([path], args.report, args.sr_threshold, figures=True, floor=None)
+    return 0
+
+
+def add_parser(sub) -> None:
+    from fofly.bench.grid import PRESETS, preset_names
+
+    presets = "; ".join(f"{k}: {v[2]}" for k, v in PRESETS.items()) + "; paper: all three"
+    p = sub.add_parser(
+        "bench",
+        help="run algorithms x problems x seeds into a results file",
+        description=(
+            "Run a grid of algorithms x problems x seeds; every finished run is appended to "
+            "the results file, and a rerun skips the runs already there. Run k of a cell "
+            f"uses seed SEED + k. Presets: {presets}. scipy-de is in every preset."
+        ),
+    )
+    p.add_argument(
+        "--preset", action="append", choices=preset_names(), help="a paper preset (repeatable)"
+    )
+    p.add_argument(
+        "-a",
+        "--algorithms",
+        nargs="+",
+        metavar="NAME[:k=v,...]",
+        help="registry names with optional hyper-parameters (default for presets: all seven)",
+    )
+    p.add_argument(
+        "-p",
+        "--problems",
+        nargs="+",
+        metavar="NAME[:k=v,...]",
+        help="problem ids with optional make kwargs, e.g. Sphere Rastrigin:dim=10 YuMiIK",
+    )
+    p.add_argument("--runs", type=positive_int, default=50, help="runs (seeds) per cell (50)")
+    p.add_argument("--seed", type=nonneg_int, default=0, help="seed of run 0 (0)")
+    p.add_argument("--max-iter", type=positive_int, default=1000, help="iterations (1000)")
+    p.add_argument(
+        "--pop-size",
+        type=positive_int,
+        default=None,
+        help="population (the paper's: 60 for functions, 100 for IK)",
+    )
+    p.add_argument(
+        "--dim", type=positive_int, default=30, help="D of the --problems functions (30)"
+    )
+    p.add_argument(
+        "--batch",
+        type=positive_int,
+        default=None,
+        help="at most this many runs per batched call (default: all runs of a cell)",
+    )
+    p.add_argument("-o", "--results", help="results file (default: results/<preset>.jsonl)")
+    ex = p.add_mutually_exclusive_group()
+    ex.add_argument("--workers", type=positive_int, help="local worker processes (one per CPU)")
+    ex.add_argument("--in-process", action="store_true", help="run every cell in this process")
+    ex.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://host:8786")
+    p.add_argument("--report", metavar="DIR", help="write the report of the results file to DIR")
+    p.add_argument("--sr-threshold", type=threshold, default=1e-9, help="SR accuracy for --report")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=_cmd_bench)

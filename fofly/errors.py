@@ -1,0 +1,101 @@
+"""fofly's exceptions and its one validation rule.
+
+Every error fofly raises on purpose derives from :class:`FoflyError`, and also from the
+builtin a caller would expect, so ``except ValueError`` keeps working:
+
+* :class:`UnknownNameError` (a :class:`LookupError`): an unknown problem, algorithm, robot or
+  preset; the message lists the known names;
+* :class:`ArgumentTypeError` (a :class:`TypeError`): an argument of the wrong type;
+* :class:`ArgumentValueError` (a :class:`ValueError`): an argument of the right type with a
+  wrong value.
+
+The rule, applied by the ``check_*`` helpers: **wrong type → TypeError, wrong value →
+ValueError**; the message names the argument.  The CLI maps :class:`FoflyError` to exit
+status 2.
+"""
+
+from __future__ import annotations
+
+import math
+import numbers
+from collections.abc import Iterable
+from typing import Any
+
+__all__ = [
+    "ArgumentTypeError",
+    "ArgumentValueError",
+    "FoflyError",
+    "UnknownNameError",
+    "check_choice",
+    "check_int",
+    "check_real",
+]
+
+
+class FoflyError(Exception):
+    """Base class of the errors fofly raises on purpose."""
+
+
+class UnknownNameError(FoflyError, LookupError):
+    """No problem / algorithm / robot / preset of that name; ``known`` lists the names."""
+
+    def __init__(
+        self, kind: str, name: Any, known: Iterable[str] = (), *, message: str | None = None
+    ) -> None:
+        self.kind, self.name, self.known = kind, name, sorted(known)
+        listed = ", ".join(self.known) or "none"
+        super().__init__(message or f"unknown {kind} {name!r}; known: {listed}")
+
+    def __str__(self) -> str:  # a KeyError subclass would repr() the message
+        return str(self.args[0])
+
+
+class ArgumentTypeError(FoflyError, TypeError):
+    """An argument of the wrong type."""
+
+
+class ArgumentValueError(FoflyError, ValueError):
+    """An argument of the right type with a value outside what is accepted."""
+
+
+def check_int(name: str, value: Any, *, minimum: int | None = None) -> int:
+    """``value`` as an ``int`` (bools refused), at least ``minimum`` if given."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Integral):
+        raise ArgumentTypeError(f"{name} must be an integer, got {type(value).__name__}")
+    if minimum is not None and value < minimum:
+        raise ArgumentValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def check_real(
+    name: str,
+    value: Any,
+    *,
+    minimum: float | None = None,
+    maximum: float | None = None,
+    positive: bool = False,
+    finite: bool = True,
+) -> float:
+    """``value`` as a ``float`` (bools refused): finite unless ``finite=False``, within bounds."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):
+        raise ArgumentTypeError(f"{name} must be a real number, got {type(value).__name__}")
+    v = float(value)
+    if math.isnan(v) or (finite and math.isinf(v)):
+        raise ArgumentValueError(f"{name} must be a finite number, got {value!r}")
+    if positive and not v > 0:
+        raise ArgumentValueError(f"{name} must be > 0, got {value!r}")
+    if minimum is not None and v < minimum:
+        raise ArgumentValueError(f"{name} must be >= {minimum}, got {value!r}")
+    if maximum is not None and v > maximum:
+        raise ArgumentValueError(f"{name} must be <= {maximum}, got {value!r}")
+    return v
+
+
+def check_choice(name: str, value: Any, choices: Iterable[Any]) -> Any:
+    """``value`` if it is one of ``choices``; a str option given as another type is a TypeError."""
+    options = tuple(choices)
+    if options and all(isinstance(c, str) for c in options) and not isinstance(value, str):
+        raise ArgumentTypeError(f"{name} must be a str, one of {options}, got {value!r}")
+    if value not in options:
+        raise ArgumentValueError(f"{name} must be one of {options}, got {value!r}")
+    return value
