@@ -49,6 +49,10 @@ class Problem(gym.Env):
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": []}
+    #: What kind of problem this is, stated by the problem (the bench and report group and
+    #: label by it; they never parse names): ``"function"`` (an unshifted benchmark function),
+    #: ``"shifted"``, ``"ik"``, ``"bbob"`` or ``"custom"`` (a user's own objective).
+    kind: ClassVar[str] = "custom"
     #: keyword arguments accepted by ``__init__`` (beyond ``dim``); used for clear errors
     #: on unknown ``gymnasium.make`` kwargs.
     optimum: float | None

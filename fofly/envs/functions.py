@@ -23,7 +23,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -137,6 +137,7 @@ class BenchmarkFunction(Problem):
     """One of Table 2's functions on its search space ``[-b, b]^dim``; optimum 0."""
 
     definition: _Spec
+    kind: ClassVar[str] = "function"
 
     def __init__(self, dim: int = 30) -> None:
         dim = _check_dim(dim)
@@ -199,6 +200,8 @@ class ShiftedFunction(BenchmarkFunction):
     ``o_j ~ U(0.2 L_j, 0.2 U_j)`` from ``shift_seed`` unless ``shift`` is given;
     ``rotate=True`` draws a Haar-random rotation ``R`` from the same seed.
     """
+
+    kind: ClassVar[str] = "shifted"
 
     def __init__(
         self,

@@ -24,7 +24,7 @@ error (rotation angle of ``R*^T R``, rad) beside the fitness; ``step()`` puts th
 from __future__ import annotations
 
 import math
-from typing import Any
+from typing import Any, ClassVar
 
 import gymnasium as gym
 import numpy as np
@@ -125,6 +125,8 @@ class IKProblem(Problem):
         ``None`` computes where the input lives (numpy on the CPU); ``"cuda"`` also sends
         numpy input to the GPU (results come back as numpy).
     """
+
+    kind: ClassVar[str] = "ik"
 
     def __init__(
         self,
