@@ -7,7 +7,9 @@ builtin a caller would expect, so ``except ValueError`` keeps working:
   preset; the message lists the known names;
 * :class:`ArgumentTypeError` (a :class:`TypeError`): an argument of the wrong type;
 * :class:`ArgumentValueError` (a :class:`ValueError`): an argument of the right type with a
-  wrong value.
+  wrong value;
+* :class:`MissingDependencyError` (an :class:`ImportError`): an optional dependency is not
+  installed; the message names the ``pip install 'fofly[extra]'`` command.
 
 The rule, applied by the ``check_*`` helpers: **wrong type → TypeError, wrong value →
 ValueError**; the message names the argument.  The CLI maps :class:`FoflyError` to exit
@@ -25,6 +27,7 @@ __all__ = [
     "ArgumentTypeError",
     "ArgumentValueError",
     "FoflyError",
+    "MissingDependencyError",
     "UnknownNameError",
     "check_choice",
     "check_int",
@@ -56,6 +59,10 @@ class ArgumentTypeError(FoflyError, TypeError):
 
 class ArgumentValueError(FoflyError, ValueError):
     """An argument of the right type with a value outside what is accepted."""
+
+
+class MissingDependencyError(FoflyError, ImportError):
+    """An optional dependency (an extra) is not installed."""
 
 
 def check_int(name: str, value: Any, *, minimum: int | None = None) -> int:
