@@ -5,10 +5,16 @@ anything; a plugin is imported on first use.  Built-ins are declared in fofly's 
 ``pyproject.toml`` under the same groups third-party packages use, so there is one
 path for both.  Modelled on pluggy's entry-point loading:
 
-* a name offered by two distributions is a conflict: it is listed as such and
+* a name offered by two third-party distributions is a conflict: it is listed as such and
   ``load()`` raises :class:`PluginConflictError` naming both distributions;
-* a plugin that fails to import is reported with a warning, listed as broken, and
+* a third-party name equal to one of fofly's built-ins does not disable the built-in: the
+  built-in wins, and a warning names both distributions;
+* a plugin that fails to import (any exception, ``SystemExit`` included; only
+  ``KeyboardInterrupt`` passes through) is reported with a warning, listed as broken, and
   never breaks the other plugins;
+* what a plugin's entry point gives is checked by the registry's ``validator`` (e.g. an
+  ``Algorithm`` subclass): anything else is listed as broken and :class:`PluginTypeError`
+  says what was expected;
 * ``FOFLY_DISABLE_PLUGIN_AUTOLOAD=1`` switches auto-loading of third-party
   entry points off (fofly's own built-ins stay available); objects registered
   in-process with :meth:`Registry.register` are always available.
@@ -18,11 +24,12 @@ from __future__ import annotations
 
 import os
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import metadata
 from typing import Any
 
-from .errors import FoflyError, UnknownNameError
+from .errors import ArgumentTypeError, FoflyError, UnknownNameError
 
 __all__ = [
     "DISABLE_AUTOLOAD_ENV",
@@ -30,8 +37,10 @@ __all__ = [
     "PluginError",
     "PluginInfo",
     "PluginLoadError",
+    "PluginTypeError",
     "Registry",
     "UnknownPluginError",
+    "Validator",
 ]
 
 DISABLE_AUTOLOAD_ENV = "FOFLY_DISABLE_PLUGIN_AUTOLOAD"
@@ -55,6 +64,18 @@ class PluginLoadError(PluginError, ImportError):
     """The plugin's entry point could not be imported."""
 
 
+class PluginTypeError(PluginError, TypeError):
+    """The plugin's entry point imported, but is not what its group expects."""
+
+
+#: Checks what an entry point gave (the object itself); raises ``TypeError`` saying what the
+#: group expects.  ``None`` accepts anything.
+Validator = Callable[[Any], None]
+
+#: Exceptions a plugin's import may raise that are *not* isolated (the user asked to stop).
+_NOT_ISOLATED = (KeyboardInterrupt,)
+
+
 @dataclass
 class PluginInfo:
     """What the registry knows of one name (read from metadata, not imported)."""
@@ -65,6 +86,7 @@ class PluginInfo:
     status: str = "available"  # available | loaded | broken | conflict
     error: str | None = None
     others: list[str] = field(default_factory=list)  # conflicting distributions
+    shadowed: list[str] = field(default_factory=list)  # third parties a built-in wins over
 
 
 def _autoload_disabled() -> bool:
@@ -77,28 +99,34 @@ def _dist_name(ep: metadata.EntryPoint) -> str:
 
 
 class Registry:
-    """Plugins of one entry-point group, e.g. ``fofly.algorithms``."""
+    """Plugins of one entry-point group, e.g. ``fofly.algorithms``.
 
-    def __init__(self, group: str, kind: str) -> None:
+    ``validator`` checks every object the group hands out (loaded from an entry point or
+    given to :meth:`register`): it raises ``TypeError`` for one of the wrong kind.
+    """
+
+    def __init__(self, group: str, kind: str, validator: Validator | None = None) -> None:
         self.group = group
         self.kind = kind
+        self.validator = validator
         self._infos: dict[str, PluginInfo] | None = None
         self._eps: dict[str, metadata.EntryPoint] = {}
         self._objects: dict[str, Any] = {}
         self._runtime: dict[str, PluginInfo] = {}
+        self._failed: dict[str, type[PluginError]] = {}  # name -> the error it failed with
 
     # -- discovery ---------------------------------------------------------------------
     def refresh(self) -> None:
         """Forget everything read from metadata (in-process registrations stay)."""
-        self._infos, self._eps = None, {}
+        self._infos, self._eps, self._failed = None, {}, {}
         self._objects = {n: o for n, o in self._objects.items() if n in self._runtime}
 
     def _scan(self) -> dict[str, PluginInfo]:
         if self._infos is not None:
             return self._infos
-        infos: dict[str, PluginInfo] = {}
         disabled = _autoload_disabled()
         seen: set[tuple[str, str, str]] = set()
+        offers: dict[str, list[tuple[str, metadata.EntryPoint]]] = {}
         for ep in metadata.entry_points(group=self.group):
             dist = _dist_name(ep)
             if disabled and dist != _OWN_DIST:
@@ -107,19 +135,31 @@ class Registry:
             if key in seen:  # the same distribution seen twice on sys.path
                 continue
             seen.add(key)
-            name = ep.name.lower()
-            if name in infos:
-                first = infos[name]
-                if dist not in first.others and dist != first.dist:
-                    first.others.append(dist)
-                first.status = "conflict"
-                first.error = (
-                    f"{self.kind} {name!r} is offered by more than one distribution: "
-                    f"{', '.join([first.dist, *first.others])}; uninstall one of them"
+            offers.setdefault(ep.name.lower(), []).append((dist, ep))
+        infos: dict[str, PluginInfo] = {}
+        for name, offered in offers.items():
+            own = [o for o in offered if o[0] == _OWN_DIST]
+            first_dist, first_ep = own[0] if own else offered[0]
+            info = PluginInfo(name=name, dist=first_dist, value=first_ep.value)
+            others = list(dict.fromkeys(d for d, _ in offered if d != first_dist))
+            if own and others:  # a built-in is never disabled by a third party
+                info.shadowed = others
+                warnings.warn(
+                    f"{self.kind} {name!r} is offered by {', '.join(others)} and by fofly "
+                    f"itself; fofly's built-in {first_ep.value} is used, {', '.join(others)}'s "
+                    "is ignored (rename it to use it)",
+                    RuntimeWarning,
+                    stacklevel=3,
                 )
-                continue
-            infos[name] = PluginInfo(name=name, dist=dist, value=ep.value)
-            self._eps[name] = ep
+            elif others:
+                info.others = others
+                info.status = "conflict"
+                info.error = (
+                    f"{self.kind} {name!r} is offered by more than one distribution: "
+                    f"{', '.join([first_dist, *others])}; uninstall one of them"
+                )
+            infos[name] = info
+            self._eps[name] = first_ep
         for name, info in self._runtime.items():
             infos[name] = info  # registered in-process: it wins (register checked clashes)
         self._infos = infos
@@ -137,7 +177,7 @@ class Registry:
     def load(self, name: str) -> Any:
         """Import and return the object registered under ``name`` (case-insensitive)."""
         if not isinstance(name, str):
-            raise TypeError(f"{self.kind} name must be a str, got {type(name).__name__}")
+            raise ArgumentTypeError(f"{self.kind} name must be a str, got {type(name).__name__}")
         infos = self._scan()
         key = name.lower()
         if key not in infos:
@@ -148,10 +188,12 @@ class Registry:
         if key in self._objects:
             return self._objects[key]
         if info.status == "broken":
-            raise PluginLoadError(info.error)
+            raise self._failed.get(key, PluginLoadError)(info.error)
         try:
             obj = self._eps[key].load()
-        except Exception as exc:  # a broken plugin must not take the others down
+        except _NOT_ISOLATED:
+            raise
+        except BaseException as exc:  # SystemExit too: a plugin must not take the others down
             info.status = "broken"
             info.error = (
                 f"{self.kind} {key!r} from {info.dist} ({info.value}) failed to import: "
@@ -159,6 +201,13 @@ class Registry:
             )
             warnings.warn(info.error, RuntimeWarning, stacklevel=2)
             raise PluginLoadError(info.error) from exc
+        problem = self._invalid(obj)
+        if problem is not None:
+            info.status = "broken"
+            info.error = f"{self.kind} {key!r} from {info.dist} ({info.value}) {problem}"
+            warnings.warn(info.error, RuntimeWarning, stacklevel=2)
+            self._failed[key] = PluginTypeError
+            raise PluginTypeError(info.error)
         info.status = "loaded"
         self._objects[key] = obj
         return obj
@@ -169,12 +218,27 @@ class Registry:
         for name in self.names():
             try:
                 out[name] = self.load(name)
-            except PluginLoadError:
+            except (PluginLoadError, PluginTypeError):
                 continue
         return out
 
+    def _invalid(self, obj: Any) -> str | None:
+        """``None`` if the validator accepts ``obj``, else what is wrong with it."""
+        if self.validator is None:
+            return None
+        try:
+            self.validator(obj)
+        except TypeError as exc:
+            return f"is {_describe(obj)}, not what the group {self.group} expects: {exc}"
+        return None
+
     def register(self, name: str, obj: Any, *, replace: bool = False) -> None:
         """Register ``obj`` under ``name`` in this process (no packaging needed)."""
+        if not isinstance(name, str) or not name:
+            raise ArgumentTypeError(f"{self.kind} name must be a non-empty str, got {name!r}")
+        problem = self._invalid(obj)
+        if problem is not None:
+            raise PluginTypeError(f"{self.kind} {name!r} {problem}")
         key = name.lower()
         infos = self._scan()
         if key in infos and not replace:
@@ -201,3 +265,13 @@ class Registry:
         del self._runtime[key]
         self._objects.pop(key, None)
         self.refresh()
+
+
+def _describe(obj: Any) -> str:
+    """A short description of ``obj`` for messages (never a huge repr)."""
+    if isinstance(obj, type):
+        return f"the class {obj.__module__}.{obj.__qualname__}"
+    text = repr(obj)
+    if len(text) > 80:
+        text = text[:77] + "..."
+    return f"{type(obj).__name__} {text}"

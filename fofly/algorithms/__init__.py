@@ -34,7 +34,14 @@ __all__ = [
     "unregister",
 ]
 
-REGISTRY = Registry("fofly.algorithms", "algorithm")
+
+def _check_algorithm(obj: Any) -> None:
+    """The group's validator: an entry point must give an :class:`Algorithm` subclass."""
+    if not (isinstance(obj, type) and issubclass(obj, Algorithm)):
+        raise TypeError("expected a subclass of fofly.algorithms.Algorithm")
+
+
+REGISTRY = Registry("fofly.algorithms", "algorithm", validator=_check_algorithm)
 
 
 def available() -> dict[str, PluginInfo]:

@@ -39,7 +39,19 @@ __all__ = [
     "unregister",
 ]
 
-REGISTRY = Registry("fofly.robots", "robot")
+
+def _check_robot(obj: Any) -> None:
+    """The group's validator: a :class:`Robot`, or a callable returning one (checked by
+    :func:`make` when called)."""
+    if callable(obj):
+        return
+    from .robot import Robot
+
+    if not isinstance(obj, Robot):
+        raise TypeError("expected a fofly.robots.Robot or a callable returning one")
+
+
+REGISTRY = Registry("fofly.robots", "robot", validator=_check_robot)
 
 _LAZY = {
     "Robot": ".robot",

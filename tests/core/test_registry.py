@@ -84,10 +84,14 @@ def test_a_name_offered_twice_is_an_error_naming_both_distributions(fake_site):
     assert "twin" not in fofly.algorithms.REGISTRY.names()
 
 
-def test_a_builtin_name_offered_by_a_plugin_is_a_conflict(fake_site):
+def test_a_builtin_name_offered_by_a_plugin_keeps_the_builtin(fake_site):
     install_metadata(fake_site, "shadow", "1.0", {GROUP: {"hmfoa": "shadow_mod:HMFOA"}})
-    with pytest.raises(PluginConflictError, match=r"fofly.*shadow|shadow.*fofly"):
-        fofly.algorithms.get("hmfoa")
+    with pytest.warns(RuntimeWarning, match=r"'hmfoa' is offered by shadow and by fofly"):
+        info = fofly.algorithms.available()["hmfoa"]
+    assert (info.dist, info.status, info.shadowed) == ("fofly", "available", ["shadow"])
+    from fofly.algorithms.hmfoa import HMFOA
+
+    assert fofly.algorithms.get("hmfoa") is HMFOA
 
 
 def test_a_broken_plugin_warns_shows_as_broken_and_the_rest_keep_working(fake_site):
