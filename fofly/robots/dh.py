@@ -21,28 +21,38 @@ from typing import Any
 
 import numpy as np
 
-from .urdf import ChainSpec, JointSpec, write_urdf
+from ..errors import ArgumentValueError
+from .urdf import MAX_CHAIN_JOINTS, ChainSpec, JointSpec, write_urdf
 
-__all__ = ["DH_COLUMNS", "END_LINK", "dh_spec", "dh_to_urdf"]
+__all__ = ["DH_COLUMNS", "END_LINK", "MAX_DH_ROWS", "dh_spec", "dh_to_urdf"]
 
 #: Column order of a DH table (the paper's Table 1): lengths in the robot's unit, angles in
 #: radians (or degrees with ``degrees=True``); ``lower``/``upper`` limit the joint variable q.
 DH_COLUMNS = ("d", "theta_offset", "a", "alpha", "lower", "upper")
 END_LINK = "tool"
+#: The most rows a DH table may have: with the fixed joint to ``tool`` the chain has one
+#: joint more, at most :data:`fofly.robots.urdf.MAX_CHAIN_JOINTS`.
+MAX_DH_ROWS = MAX_CHAIN_JOINTS - 1
 
 
 def _table(dh: Any, degrees: bool) -> np.ndarray:
     try:
         t = np.array(dh, dtype=np.float64)
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"DH table must be numeric rows {DH_COLUMNS}: {exc}") from None
+        reason = str(exc) if len(str(exc)) <= 120 else str(exc)[:120] + "..."
+        raise ArgumentValueError(f"DH table must be numeric rows {DH_COLUMNS}: {reason}") from None
     if t.ndim != 2 or t.shape[1] != 6 or t.shape[0] == 0:
-        raise ValueError(
+        raise ArgumentValueError(
             f"DH table must have shape (n_joints, 6) with columns {DH_COLUMNS}, got shape {t.shape}"
+        )
+    if t.shape[0] > MAX_DH_ROWS:
+        raise ArgumentValueError(
+            f"DH table has {t.shape[0]} rows; fofly builds chains of at most {MAX_DH_ROWS} "
+            "joints (pytorch-kinematics walks chains recursively)"
         )
     if not np.all(np.isfinite(t)):
         i, k = (int(v) for v in np.argwhere(~np.isfinite(t))[0])
-        raise ValueError(
+        raise ArgumentValueError(
             f"DH table must be finite; row {i} column {DH_COLUMNS[k]!r} is {float(t[i, k])}"
         )
     if degrees:
@@ -50,7 +60,7 @@ def _table(dh: Any, degrees: bool) -> np.ndarray:
     bad = ~(t[:, 4] < t[:, 5])
     if bad.any():
         i = int(np.argmax(bad))
-        raise ValueError(
+        raise ArgumentValueError(
             f"DH row {i}: lower limit {float(t[i, 4])!r} must be < upper limit {float(t[i, 5])!r}"
         )
     return t
