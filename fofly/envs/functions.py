@@ -8,6 +8,9 @@ stays on its device.  Search spaces and optima are Table 2's; any ``dim >= 2`` w
 Notes on the printed formulas (Table 2 of the paper, see ``docs`` in the README):
 
 * f4 is Schwefel 2.22, ``sum|x_i| + prod|x_i|``: the absolute-value bars were lost in print.
+  Where the product could leave float64's normal range (large D: ``10^1000`` overflowed to
+  inf at D = 1000, and NaN with a zero factor), it is computed in log space and saturates at
+  the largest float64; elsewhere it is the plain product (values at D = 30 are unchanged).
 * f8 is the expanded Schaffer F6 over the cyclic pairs (x1,x2), ..., (xD,x1) with
   ``g(x, y) = 0.5 + (sin^2(sqrt(x^2+y^2)) - 0.5) / (1 + 0.001 (x^2+y^2))^2``; the paper prints
   the square over the whole fraction, for which the value at the origin is not 0.
@@ -16,6 +19,8 @@ The shifted form ``f(R (x - o))`` (``Shifted<Name>-v0``) moves the optimum off t
 that an optimiser's bias towards 0 shows (spec/algorithms.md §10): ``o_j ~ U(0.2 L_j,
 0.2 U_j)`` drawn from ``shift_seed`` and stored on the env as ``shift``; ``rotate=True``
 adds a random rotation ``R`` (Haar-distributed, from the same seed) stored as ``rotation``.
+``rotate`` must be a bool, and a ``shift`` whose minimiser ``x_opt`` leaves the box is refused
+(the optimum 0 would be unreachable).
 """
 
 from __future__ import annotations
@@ -27,6 +32,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from ..errors import ArgumentTypeError, ArgumentValueError, check_int
 from .base import Problem, is_torch
 
 __all__ = [
@@ -67,9 +73,31 @@ def _schwefel12(X, xp):
     return xp.sum(c * c, axis=-1)
 
 
+#: ``e^700``: a product whose factors' logs sum (positive ones, and negative ones, apart) to
+#: less than this in magnitude never leaves float64's normal range (``e^±708``), whatever
+#: order the reduction multiplies in.
+_LOG_SAFE = 700.0
+_LOG_MAX = math.log(np.finfo(np.float64).max)
+_FLOAT_MAX = float(np.finfo(np.float64).max)
+
+
 def _schwefel222(X, xp):
+    """``sum|x_i| + prod|x_i|``; the product is taken in log space, saturated at the largest
+    float64, for the rows whose running product could overflow or underflow (e.g. D = 1000,
+    where ``10^1000`` overflowed to inf, and inf times a zero gave NaN); elsewhere it is the
+    plain product (so D <= 30 values are unchanged, bit for bit)."""
     A = xp.abs(X)
-    return xp.sum(A, axis=-1) + xp.prod(A, axis=-1)
+    # numpy: log 0 = -inf (a zero factor: the product is 0) and an overflowing plain product
+    # (replaced below) are expected, not warned about
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        logA = xp.log(A)
+        up = xp.sum(xp.where(logA > 0.0, logA, 0.0), axis=-1)
+        down = xp.sum(xp.where(logA < 0.0, logA, 0.0), axis=-1)
+        L = up + down
+        via_logs = xp.where(L > _LOG_MAX, _FLOAT_MAX, xp.exp(xp.minimum(L, _LOG_MAX)))
+        risky = (up > _LOG_SAFE) | (down < -_LOG_SAFE)
+        P = xp.where(risky, via_logs, xp.prod(A, axis=-1))
+    return xp.sum(A, axis=-1) + P
 
 
 def _griewank(X, xp):
@@ -127,10 +155,18 @@ FUNCTIONS: dict[str, _Spec] = {
 
 def _check_dim(dim: Any) -> int:
     if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)):
-        raise TypeError(f"dim must be an integer >= 2, got {dim!r}")
+        raise ArgumentTypeError(f"dim must be an integer >= 2, got {dim!r:.80}")
     if dim < 2:
-        raise ValueError(f"dim must be >= 2, got {dim}")
+        raise ArgumentValueError(f"dim must be >= 2, got {dim}")
     return int(dim)
+
+
+def _check_bool(name: str, value: Any) -> bool:
+    """``value`` as a ``bool``: only ``True`` / ``False`` (numpy's too) are accepted, so
+    ``rotate="no"`` is refused rather than read as true."""
+    if not isinstance(value, (bool, np.bool_)):
+        raise ArgumentTypeError(f"{name} must be True or False, got {value!r:.80}")
+    return bool(value)
 
 
 class BenchmarkFunction(Problem):
@@ -214,6 +250,8 @@ class ShiftedFunction(BenchmarkFunction):
     ) -> None:
         if function not in FUNCTIONS:
             raise ValueError(f"unknown function {function!r}; known: {', '.join(FUNCTIONS)}")
+        rotate = _check_bool("rotate", rotate)
+        shift_seed = check_int("shift_seed", shift_seed, minimum=0)
         self.definition = FUNCTIONS[function]
         super().__init__(dim)
         self.name = f"Shifted{'Rotated' if rotate else ''}{function}"
@@ -221,14 +259,29 @@ class ShiftedFunction(BenchmarkFunction):
         if shift is None:
             o = rng.uniform(0.2 * self.lower, 0.2 * self.upper)
         else:
-            o = np.array(shift, dtype=np.float64)
+            try:
+                o = np.array(shift, dtype=np.float64)
+            except (TypeError, ValueError):
+                raise ArgumentTypeError(
+                    f"shift must be a finite array of shape ({self.dim},), got {shift!r:.80}"
+                ) from None
             if o.shape != (self.dim,) or not np.all(np.isfinite(o)):
-                raise ValueError(f"shift must be a finite array of shape ({self.dim},)")
+                raise ArgumentValueError(f"shift must be a finite array of shape ({self.dim},)")
         R = None
         if rotate:
             from scipy.stats import special_ortho_group
 
             R = special_ortho_group.rvs(self.dim, random_state=rng)
+        z = np.full(self.dim, self.definition.argmin)
+        x_opt = o + (z if R is None else R.T @ z)
+        outside = (x_opt < self.lower) | (x_opt > self.upper)
+        if outside.any():
+            j = int(np.argmax(outside))
+            raise ArgumentValueError(
+                f"shift puts the minimiser outside the box: coordinate {j} of x_opt is "
+                f"{x_opt[j]!r}, the box is [{self.lower[j]!r}, {self.upper[j]!r}]; the optimum "
+                "0 would be unreachable (give a shift inside the box)"
+            )
         o.flags.writeable = False
         self.shift = o
         self.rotation = R
