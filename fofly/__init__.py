@@ -16,7 +16,7 @@ from typing import Any
 
 from . import algorithms, envs, errors
 from .envs import Problem
-from .errors import ArgumentTypeError, FoflyError, UnknownNameError
+from .errors import FoflyError, UnknownNameError
 
 __version__ = "0.1.0"
 
@@ -41,17 +41,14 @@ def make(env_id: str, **kwargs: Any) -> Problem:
     """Make a fofly problem by id: ``"Sphere"``, ``"Sphere-v0"`` or ``"fofly/Sphere-v0"``.
 
     Returns the bare problem (``gymnasium.make(...).unwrapped``), whose ``evaluate()`` takes
-    whole batches; use ``gymnasium.make`` for the wrapped Gymnasium env.
+    whole batches; use ``gymnasium.make`` for the wrapped Gymnasium env.  The id is parsed by
+    :func:`fofly.envs.resolve_id` (Gymnasium's own helpers); unknown kwargs are refused with
+    the accepted ones named.
     """
     import gymnasium as gym
 
-    if not isinstance(env_id, str):
-        raise ArgumentTypeError(f"env_id must be a str, got {type(env_id).__name__}")
-    full = env_id if "/" in env_id else f"fofly/{env_id}"
-    if not full.rsplit("-v", 1)[-1].isdigit():
-        full += "-v0"
-    if full not in gym.registry:
-        raise UnknownNameError("problem", env_id, (k.split("/", 1)[1] for k in envs.problem_ids()))
+    full = envs.resolve_id(env_id)
+    envs.check_make_kwargs(full, kwargs)
     return gym.make(full, **kwargs).unwrapped
 
 

@@ -1,78 +1,261 @@
-"""Registers every fofly problem with Gymnasium as ``fofly/<Name>-v0`` (on ``import fofly``).
+"""fofly's problems registered with Gymnasium as ``fofly/<Name>-v<version>`` (on ``import fofly``).
+
+Registration is Gymnasium's own: every id has a string ``entry_point`` (``"module:Class"``)
+plus ``kwargs``, and a string ``vector_entry_point``, so ``gym.spec(id).to_json()`` and
+``pickle.dumps(env.spec)`` work and nothing is imported until an env is made.  One class per
+family: the eight Table 2 functions are ``BenchmarkFunction`` with ``function=`` in their
+kwargs, their shifted forms ``ShiftedFunction``; the two IK ids go through
+:data:`yumi_ik` / :data:`ik` here, which check the kwargs and call the factories of
+:mod:`fofly.envs.kinematics` (they read a URDF or a registered robot).  Unknown make kwargs
+are refused naming the accepted ones, by ``gym.make`` and :func:`fofly.make` alike.
+
+:data:`BUILTIN_PROBLEMS` is the table of fofly's own problems; another fofly module adds its
+family with a row there, or at run time with :func:`register_problem` (which a third party
+may call too).  Every id is parsed in one place, :func:`resolve_id`, with Gymnasium's
+``parse_env_id`` / ``find_highest_version``.
 
 Gymnasium 1.x has no entry-point env plugins, so registration happens on import;
 ``gymnasium.make("fofly:fofly/Sphere-v0")`` imports ``fofly`` first and so works without it.
-Creators are imported lazily: registering costs nothing until an env is made.
 """
 
 from __future__ import annotations
 
 import importlib
 import inspect
-from collections.abc import Callable
+from collections.abc import Mapping
+from dataclasses import dataclass, field
 from typing import Any
 
 import gymnasium as gym
+from gymnasium.envs.registration import find_highest_version, get_env_id, parse_env_id
+
+from ..errors import ArgumentTypeError, ArgumentValueError, UnknownNameError
+
+__all__ = [
+    "BUILTIN_PROBLEMS",
+    "NAMESPACE",
+    "CheckedFactory",
+    "ProblemEntry",
+    "check_make_kwargs",
+    "problem_ids",
+    "refuse_unknown_kwargs",
+    "register_all",
+    "register_problem",
+    "resolve_id",
+]
 
 NAMESPACE = "fofly"
 
+_FUNCTIONS = "fofly.envs.functions"
+_REG = "fofly.envs._registration"
+_TABLE2 = (
+    "Sphere",
+    "Rosenbrock",
+    "Schwefel12",
+    "Schwefel222",
+    "Griewank",
+    "Rastrigin",
+    "Ackley",
+    "Schaffer",
+)  # the keys of fofly.envs.functions.FUNCTIONS (tested equal), not imported here
 
-def _resolve(target: str) -> Callable[..., Any]:
+
+@dataclass(frozen=True)
+class ProblemEntry:
+    """One env id: ``fofly/<name>-v<version>`` -> ``entry_point(**kwargs, **make_kwargs)``.
+
+    ``entry_point`` and ``vector_entry_point`` are ``"module:attr"`` strings (Gymnasium imports
+    them when an env is made); ``kwargs`` must be JSON data, so the spec serialises.  The
+    vector entry point is called as ``f(num_envs=..., **kwargs)``; ``None`` leaves Gymnasium's
+    own sync/async vectorisation.
+    """
+
+    name: str
+    entry_point: str
+    kwargs: Mapping[str, Any] = field(default_factory=dict)
+    vector_entry_point: str | None = None
+    version: int = 0
+
+    @property
+    def id(self) -> str:
+        return get_env_id(NAMESPACE, self.name, self.version)
+
+
+#: fofly's own problems, registered by :func:`register_all` on ``import fofly``.
+BUILTIN_PROBLEMS: list[ProblemEntry] = [
+    *(
+        ProblemEntry(
+            name,
+            f"{_FUNCTIONS}:BenchmarkFunction",
+            {"function": name},
+            f"{_REG}:benchmark_function_vector",
+        )
+        for name in _TABLE2
+    ),
+    *(
+        ProblemEntry(
+            f"Shifted{name}",
+            f"{_FUNCTIONS}:ShiftedFunction",
+            {"function": name},
+            f"{_REG}:shifted_function_vector",
+        )
+        for name in _TABLE2
+    ),
+    ProblemEntry("YuMiIK", f"{_REG}:yumi_ik", {}, f"{_REG}:yumi_ik_vector"),
+    ProblemEntry("IK", f"{_REG}:ik", {}, f"{_REG}:ik_vector"),
+]
+
+_REGISTERED: dict[str, ProblemEntry] = {}
+
+
+def register_problem(entry: ProblemEntry) -> str:
+    """Register ``entry`` with Gymnasium (once; the same entry again is a no-op); its id."""
+    if not isinstance(entry, ProblemEntry):
+        raise ArgumentTypeError(f"expected a ProblemEntry, got {type(entry).__name__}")
+    env_id = entry.id
+    known = _REGISTERED.get(env_id)
+    if known is not None:
+        if known != entry:
+            raise ArgumentValueError(f"{env_id} is already registered as {known}")
+        return env_id
+    if env_id not in gym.registry:
+        gym.register(
+            id=env_id,
+            entry_point=entry.entry_point,
+            vector_entry_point=entry.vector_entry_point,
+            kwargs=dict(entry.kwargs),
+            disable_env_checker=True,
+            order_enforce=True,
+        )
+    _REGISTERED[env_id] = entry
+    return env_id
+
+
+def register_all() -> None:
+    """Register every row of :data:`BUILTIN_PROBLEMS` (idempotent)."""
+    for entry in BUILTIN_PROBLEMS:
+        register_problem(entry)
+
+
+def problem_ids() -> dict[str, str]:
+    """Every fofly env id -> its entry point (``module:attr``), in registration order."""
+    return {env_id: e.entry_point for env_id, e in _REGISTERED.items()}
+
+
+def resolve_id(name: str) -> str:
+    """The registered env id of ``"Sphere"``, ``"Sphere-v0"``, ``"fofly/Sphere"`` or
+    ``"fofly/Sphere-v0"`` (no namespace: fofly's; no version: the highest registered), parsed
+    with Gymnasium's helpers; :class:`~fofly.errors.UnknownNameError` if none."""
+    if not isinstance(name, str):
+        raise ArgumentTypeError(f"env_id must be a str, got {type(name).__name__}")
+    try:
+        ns, base, version = parse_env_id(name.strip())
+    except gym.error.Error:
+        ns = base = None
+    if base is not None:
+        ns = NAMESPACE if ns is None else ns
+        if version is None:
+            version = find_highest_version(ns, base)
+        env_id = get_env_id(ns, base, version)
+        if version is not None and env_id in gym.registry:
+            return env_id
+    known = (e.name if e.version == 0 else f"{e.name}-v{e.version}" for e in _REGISTERED.values())
+    raise UnknownNameError("problem", name, known)
+
+
+def refuse_unknown_kwargs(
+    label: str, target: Any, kwargs: Mapping[str, Any], fixed: Any = ()
+) -> None:
+    """Refuse keyword arguments ``target`` does not take (or that are ``fixed``), naming the
+    accepted ones: ``fofly/Sphere-v0 got unknown keyword argument(s) ['dimension']; accepted:
+    dim``.  A target taking ``**kwargs`` accepts anything."""
+    params = inspect.signature(target).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    takes = [
+        n
+        for n, p in params.items()
+        if p.kind not in (p.VAR_POSITIONAL, p.POSITIONAL_ONLY) and n != "self" and n not in fixed
+    ]
+    unknown = sorted(set(kwargs) - set(takes))
+    if unknown:
+        shown = [n for n in takes if n != "render_mode"]
+        raise ArgumentTypeError(
+            f"{label} got unknown keyword argument(s) {unknown}; "
+            f"accepted: {', '.join(shown) or 'none'}"
+        )
+
+
+def _load(target: str) -> Any:
     module, _, attr = target.partition(":")
     return getattr(importlib.import_module(module), attr)
 
 
-def _checked(target: str, env_id: str) -> Callable[..., Any]:
-    """An env creator that names the accepted kwargs when given an unknown one."""
+def check_make_kwargs(env_id: str, kwargs: Mapping[str, Any]) -> None:
+    """:func:`refuse_unknown_kwargs` for ``gym.make(env_id, **kwargs)``: the kwargs the id's
+    spec sets (e.g. ``function``) are not the caller's to give."""
+    spec = gym.spec(env_id)
+    target = _load(spec.entry_point) if isinstance(spec.entry_point, str) else spec.entry_point
+    if isinstance(target, CheckedFactory):
+        target = target.target
+    elif isinstance(target, type):
+        target = target.__init__
+    refuse_unknown_kwargs(env_id, target, kwargs, fixed=set(spec.kwargs))
 
-    def create(**kwargs: Any) -> Any:
-        kwargs.pop("render_mode", None)  # fofly problems do not render
-        factory = _resolve(target)
-        params = inspect.signature(factory).parameters
-        if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
-            accepted = [n for n, p in params.items() if p.kind is not p.VAR_POSITIONAL]
-            unknown = sorted(set(kwargs) - set(accepted))
-            if unknown:
-                raise TypeError(
-                    f"{env_id} got unknown keyword argument(s) {unknown}; "
-                    f"accepted: {', '.join(accepted) or 'none'}"
-                )
+
+class CheckedFactory:
+    """An env factory (``"module:function"``, imported on first call) whose kwargs are
+    checked first, for ids whose entry point is a factory rather than a class (the IK ids:
+    their factories read a URDF or a registered robot)."""
+
+    def __init__(self, target: str, label: str) -> None:
+        self._target, self.label = target, label
+
+    @property
+    def target(self) -> Any:
+        return _load(self._target)
+
+    def __call__(self, **kwargs: Any) -> Any:
+        factory = self.target
+        refuse_unknown_kwargs(self.label, factory, kwargs)
         return factory(**kwargs)
 
-    create.__name__ = f"make_{env_id.split('/')[-1].replace('-', '_')}"
-    return create
+    def __repr__(self) -> str:
+        return f"CheckedFactory({self._target!r})"
 
 
-def _vector(create: Callable[..., Any]) -> Callable[..., Any]:
-    def create_vec(num_envs: int = 1, **kwargs: Any) -> Any:
-        from .base import ProblemVectorEnv
-
-        return ProblemVectorEnv(create(**kwargs), num_envs)
-
-    return create_vec
+#: ``fofly/YuMiIK-v0``: ``fofly.envs.kinematics.make_yumi_ik(**kwargs)``, kwargs checked
+yumi_ik = CheckedFactory("fofly.envs.kinematics:make_yumi_ik", "fofly/YuMiIK-v0")
+#: ``fofly/IK-v0``: ``fofly.envs.kinematics.make_ik(**kwargs)``, kwargs checked
+ik = CheckedFactory("fofly.envs.kinematics:make_ik", "fofly/IK-v0")
 
 
-def problem_ids() -> dict[str, str]:
-    """Every fofly env id -> the creator it uses (``module:attr``)."""
-    from .functions import FUNCTIONS  # light: numpy only
+# -- vector entry points (``f(num_envs=..., **kwargs)``, one per family) ------------------
+def _vector(problem: Any, num_envs: int) -> Any:
+    from .base import ProblemVectorEnv
 
-    ids = {f"{NAMESPACE}/{name}-v0": f"fofly.envs.functions:{name}" for name in FUNCTIONS}
-    for name in FUNCTIONS:
-        ids[f"{NAMESPACE}/Shifted{name}-v0"] = f"fofly.envs.functions:Shifted{name}"
-    ids[f"{NAMESPACE}/YuMiIK-v0"] = "fofly.envs.kinematics:make_yumi_ik"
-    ids[f"{NAMESPACE}/IK-v0"] = "fofly.envs.kinematics:make_ik"
-    return ids
+    return ProblemVectorEnv(problem, num_envs)
 
 
-def register_all() -> None:
-    for env_id, target in problem_ids().items():
-        if env_id in gym.registry:
-            continue
-        create = _checked(target, env_id)
-        gym.register(
-            id=env_id,
-            entry_point=create,
-            vector_entry_point=_vector(create),
-            disable_env_checker=True,
-            order_enforce=True,
-        )
+def benchmark_function_vector(num_envs: int = 1, **kwargs: Any) -> Any:
+    """``ProblemVectorEnv`` of ``BenchmarkFunction(**kwargs)``: one batched call per step."""
+    from .functions import BenchmarkFunction
+
+    return _vector(BenchmarkFunction(**kwargs), num_envs)
+
+
+def shifted_function_vector(num_envs: int = 1, **kwargs: Any) -> Any:
+    """``ProblemVectorEnv`` of ``ShiftedFunction(**kwargs)``."""
+    from .functions import ShiftedFunction
+
+    return _vector(ShiftedFunction(**kwargs), num_envs)
+
+
+def yumi_ik_vector(num_envs: int = 1, **kwargs: Any) -> Any:
+    """``ProblemVectorEnv`` of ``fofly/YuMiIK-v0``."""
+    return _vector(yumi_ik(**kwargs), num_envs)
+
+
+def ik_vector(num_envs: int = 1, **kwargs: Any) -> Any:
+    """``ProblemVectorEnv`` of ``fofly/IK-v0``."""
+    return _vector(ik(**kwargs), num_envs)

@@ -33,6 +33,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ..errors import ArgumentTypeError, ArgumentValueError, check_int
+from ._registration import refuse_unknown_kwargs
 from .base import Problem, is_torch
 
 __all__ = [
@@ -169,13 +170,54 @@ def _check_bool(name: str, value: Any) -> bool:
     return bool(value)
 
 
-class BenchmarkFunction(Problem):
-    """One of Table 2's functions on its search space ``[-b, b]^dim``; optimum 0."""
+def _check_function(function: Any) -> _Spec:
+    if not isinstance(function, str):
+        raise ArgumentTypeError(
+            f"function must be a str, one of {', '.join(FUNCTIONS)}; got {function!r:.80}"
+        )
+    if function not in FUNCTIONS:
+        raise ArgumentValueError(
+            f"unknown function {function!r:.80}; known: {', '.join(FUNCTIONS)}"
+        )
+    return FUNCTIONS[function]
 
+
+def _check_render_mode(name: str, render_mode: Any) -> None:
+    if render_mode is not None:
+        raise ArgumentValueError(f"{name} does not render: render_mode must be None")
+
+
+class BenchmarkFunction(Problem):
+    """One of Table 2's functions on its search space ``[-b, b]^dim``; optimum 0.
+
+    ``BenchmarkFunction(function="Sphere", dim=30)`` (the entry point of every
+    ``fofly/<Name>-v0``, with ``function`` in the spec's kwargs), or one of the named
+    subclasses, ``Sphere(dim=30)``, which fix ``function``.
+    """
+
+    #: the Table 2 entry: set by a named subclass, else chosen by ``function=``
     definition: _Spec
     kind: ClassVar[str] = "function"
 
-    def __init__(self, dim: int = 30) -> None:
+    def __new__(cls, *args: Any, **kwargs: Any) -> BenchmarkFunction:
+        # an env's entry point: an unknown make kwarg is refused naming the accepted ones
+        refuse_unknown_kwargs(cls.__name__, cls.__init__, kwargs)
+        return super().__new__(cls)
+
+    def __init__(
+        self, dim: int = 30, *, function: str | None = None, render_mode: str | None = None
+    ) -> None:
+        fixed = getattr(type(self), "definition", None)
+        if function is not None:
+            spec = _check_function(function)
+            if fixed is not None and fixed is not spec:
+                raise ArgumentValueError(f"{type(self).__name__} is {fixed.name}, not {function}")
+            self.definition = spec
+        elif fixed is None:
+            raise ArgumentTypeError(
+                f"{type(self).__name__} needs function=, one of {', '.join(FUNCTIONS)}"
+            )
+        _check_render_mode(self.definition.name, render_mode)
         dim = _check_dim(dim)
         b = self.definition.bound
         super().__init__(np.full(dim, -b), np.full(dim, b), optimum=0.0, name=self.definition.name)
@@ -194,40 +236,52 @@ class BenchmarkFunction(Problem):
         return self.definition.formula(X, _namespace(X))
 
 
-def _function_class(spec: _Spec, doc: str) -> type[BenchmarkFunction]:
-    return type(
-        spec.name,
-        (BenchmarkFunction,),
-        {"definition": spec, "__doc__": doc, "__module__": __name__},
-    )
+class Sphere(BenchmarkFunction):
+    """f1: sum x_i^2 on [-100, 100]^D."""
+
+    definition = FUNCTIONS["Sphere"]
 
 
-Sphere = _function_class(FUNCTIONS["Sphere"], "f1: sum x_i^2 on [-100, 100]^D.")
-Rosenbrock = _function_class(
-    FUNCTIONS["Rosenbrock"],
-    "f2: sum 100 (x_{i+1} - x_i^2)^2 + (1 - x_i)^2 on [-30, 30]^D; minimiser (1, ..., 1).",
-)
-Schwefel12 = _function_class(
-    FUNCTIONS["Schwefel12"], "f3 (Schwefel 1.2): sum_i (sum_{k<=i} x_k)^2 on [-100, 100]^D."
-)
-Schwefel222 = _function_class(
-    FUNCTIONS["Schwefel222"], "f4 (Schwefel 2.22): sum |x_i| + prod |x_i| on [-10, 10]^D."
-)
-Griewank = _function_class(
-    FUNCTIONS["Griewank"],
-    "f5: sum x_i^2 / 4000 - prod cos(x_i / sqrt(i)) + 1 on [-600, 600]^D.",
-)
-Rastrigin = _function_class(
-    FUNCTIONS["Rastrigin"], "f6: sum x_i^2 - 10 cos(2 pi x_i) + 10 on [-5.12, 5.12]^D."
-)
-Ackley = _function_class(
-    FUNCTIONS["Ackley"],
-    "f7: -20 exp(-0.2 sqrt(mean x^2)) - exp(mean cos(2 pi x)) + 20 + e on [-100, 100]^D.",
-)
-Schaffer = _function_class(
-    FUNCTIONS["Schaffer"],
-    "f8: expanded Schaffer F6 over cyclic pairs on [-100, 100]^D (denominator squared).",
-)
+class Rosenbrock(BenchmarkFunction):
+    """f2: sum 100 (x_{i+1} - x_i^2)^2 + (1 - x_i)^2 on [-30, 30]^D; minimiser (1, ..., 1)."""
+
+    definition = FUNCTIONS["Rosenbrock"]
+
+
+class Schwefel12(BenchmarkFunction):
+    """f3 (Schwefel 1.2): sum_i (sum_{k<=i} x_k)^2 on [-100, 100]^D."""
+
+    definition = FUNCTIONS["Schwefel12"]
+
+
+class Schwefel222(BenchmarkFunction):
+    """f4 (Schwefel 2.22): sum |x_i| + prod |x_i| on [-10, 10]^D."""
+
+    definition = FUNCTIONS["Schwefel222"]
+
+
+class Griewank(BenchmarkFunction):
+    """f5: sum x_i^2 / 4000 - prod cos(x_i / sqrt(i)) + 1 on [-600, 600]^D."""
+
+    definition = FUNCTIONS["Griewank"]
+
+
+class Rastrigin(BenchmarkFunction):
+    """f6: sum x_i^2 - 10 cos(2 pi x_i) + 10 on [-5.12, 5.12]^D."""
+
+    definition = FUNCTIONS["Rastrigin"]
+
+
+class Ackley(BenchmarkFunction):
+    """f7: -20 exp(-0.2 sqrt(mean x^2)) - exp(mean cos(2 pi x)) + 20 + e on [-100, 100]^D."""
+
+    definition = FUNCTIONS["Ackley"]
+
+
+class Schaffer(BenchmarkFunction):
+    """f8: expanded Schaffer F6 over cyclic pairs on [-100, 100]^D (denominator squared)."""
+
+    definition = FUNCTIONS["Schaffer"]
 
 
 class ShiftedFunction(BenchmarkFunction):
@@ -247,13 +301,12 @@ class ShiftedFunction(BenchmarkFunction):
         shift_seed: int = 0,
         shift: Any = None,
         rotate: bool = False,
+        render_mode: str | None = None,
     ) -> None:
-        if function not in FUNCTIONS:
-            raise ValueError(f"unknown function {function!r}; known: {', '.join(FUNCTIONS)}")
+        _check_function(function)
         rotate = _check_bool("rotate", rotate)
         shift_seed = check_int("shift_seed", shift_seed, minimum=0)
-        self.definition = FUNCTIONS[function]
-        super().__init__(dim)
+        super().__init__(dim, function=function, render_mode=render_mode)
         self.name = f"Shifted{'Rotated' if rotate else ''}{function}"
         rng = np.random.default_rng(np.random.SeedSequence(shift_seed))
         if shift is None:
@@ -308,19 +361,3 @@ class ShiftedFunction(BenchmarkFunction):
         if R is not None:
             Z = xp.matmul(Z, R.T if not is_torch(R) else R.mT)
         return self.definition.formula(Z, xp)
-
-
-def _shifted_creator(function: str) -> Callable[..., ShiftedFunction]:
-    def create(
-        dim: int = 30, shift_seed: int = 0, shift: Any = None, rotate: bool = False
-    ) -> ShiftedFunction:
-        return ShiftedFunction(function, dim, shift_seed=shift_seed, shift=shift, rotate=rotate)
-
-    create.__name__ = create.__qualname__ = f"Shifted{function}"
-    create.__doc__ = f"Env creator for ``fofly/Shifted{function}-v0``."
-    return create
-
-
-for _name in FUNCTIONS:
-    globals()[f"Shifted{_name}"] = _shifted_creator(_name)
-del _name

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import pickle
 import subprocess
 import sys
 
@@ -9,10 +11,21 @@ import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from gymnasium.envs.registration import EnvSpec
 from gymnasium.utils.env_checker import check_env
 
 import fofly
-from fofly.envs import Problem, problem_ids
+from fofly.envs import (
+    BUILTIN_PROBLEMS,
+    FUNCTIONS,
+    BenchmarkFunction,
+    Problem,
+    ProblemEntry,
+    _registration,
+    problem_ids,
+    register_problem,
+    resolve_id,
+)
 
 
 @pytest.mark.parametrize("env_id", list(problem_ids()))
@@ -20,6 +33,90 @@ def test_check_env_passes_for_every_registered_id(env_id):
     env = gym.make(env_id)
     check_env(env.unwrapped, skip_render_check=True)
     env.close()
+
+
+@pytest.mark.parametrize("env_id", list(problem_ids()))
+def test_every_spec_serialises_as_json_and_pickle(env_id):
+    spec = gym.spec(env_id)
+    assert isinstance(spec.entry_point, str) and isinstance(spec.vector_entry_point, str)
+    kwargs = {"seed": 0} if env_id == "fofly/IK-v0" else {}  # a random target: seeded
+    env = gym.make(env_id, **kwargs)
+    for s in (spec, env.spec):
+        back = EnvSpec.from_json(s.to_json())
+        assert back == s
+        assert pickle.loads(pickle.dumps(s)) == s
+    # a spec read back from JSON makes the same problem
+    again = gym.make(EnvSpec.from_json(env.spec.to_json())).unwrapped
+    x = np.random.default_rng(0).uniform(again.lower, again.upper)
+    assert again.evaluate(x) == env.unwrapped.evaluate(x)
+    env.close()
+
+
+def test_made_specs_keep_the_make_kwargs_and_serialise():
+    env = gym.make("fofly/ShiftedRastrigin-v0", dim=4, shift_seed=2, rotate=True)
+    assert env.spec.kwargs == {"function": "Rastrigin", "dim": 4, "shift_seed": 2, "rotate": True}
+    clone = gym.make(pickle.loads(pickle.dumps(env.spec))).unwrapped
+    np.testing.assert_array_equal(clone.shift, env.unwrapped.shift)
+    np.testing.assert_array_equal(clone.rotation, env.unwrapped.rotation)
+    assert json.loads(env.spec.to_json())["entry_point"] == "fofly.envs.functions:ShiftedFunction"
+
+
+class TestIds:
+    @pytest.mark.parametrize(
+        "name", ["Sphere", "Sphere-v0", "fofly/Sphere", "fofly/Sphere-v0", " Sphere "]
+    )
+    def test_every_spelling_resolves_to_the_registered_id(self, name):
+        assert resolve_id(name) == "fofly/Sphere-v0"
+        assert type(fofly.make(name, dim=3)).__name__ == "BenchmarkFunction"
+
+    @pytest.mark.parametrize(
+        "name", ["Spher", "Sphere-v7", "other/Sphere-v0", "Sphere:dim=3", "", "fofly/"]
+    )
+    def test_unknown_or_malformed_ids(self, name):
+        with pytest.raises(LookupError, match=r"unknown problem .*; known: .*ShiftedSphere"):
+            resolve_id(name)
+
+    def test_a_newer_version_registered_at_run_time_is_found_and_serialises(self):
+        entry = ProblemEntry(
+            "Sphere", "fofly.envs.functions:BenchmarkFunction", {"function": "Sphere"}, version=9
+        )
+        try:
+            assert register_problem(entry) == "fofly/Sphere-v9"
+            assert register_problem(entry) == "fofly/Sphere-v9"  # the same again: no-op
+            assert resolve_id("Sphere") == "fofly/Sphere-v9"  # the highest version
+            assert resolve_id("Sphere-v0") == "fofly/Sphere-v0"
+            assert "fofly/Sphere-v9" in problem_ids()
+            assert gym.spec("fofly/Sphere-v9").to_json()
+            other = ProblemEntry("Sphere", "fofly.envs.functions:Sphere", version=9)
+            with pytest.raises(ValueError, match="already registered"):
+                register_problem(other)
+        finally:
+            gym.registry.pop("fofly/Sphere-v9", None)
+            _registration._REGISTERED.pop("fofly/Sphere-v9", None)
+        assert resolve_id("Sphere") == "fofly/Sphere-v0"
+
+    def test_the_builtin_table_names_every_table2_function(self):
+        assert _registration._TABLE2 == tuple(FUNCTIONS)
+        for e in BUILTIN_PROBLEMS:
+            json.dumps(dict(e.kwargs))  # plain data
+
+
+def test_the_named_function_classes_are_thin_subclasses():
+    from fofly.envs import functions
+
+    for name, spec in FUNCTIONS.items():
+        cls = getattr(functions, name)
+        assert issubclass(cls, BenchmarkFunction) and cls.definition is spec
+        p, q = cls(dim=3), BenchmarkFunction(function=name, dim=3)
+        x = np.linspace(p.lower, p.upper, 5)[1:-1]
+        np.testing.assert_array_equal(p.evaluate(x), q.evaluate(x))
+        assert (p.name, p.paper_key) == (q.name, q.paper_key) == (name, spec.key)
+    with pytest.raises(ValueError, match="Sphere is Sphere, not Ackley"):
+        functions.Sphere(function="Ackley")
+    with pytest.raises(TypeError, match="BenchmarkFunction needs function="):
+        BenchmarkFunction(dim=3)
+    with pytest.raises(ValueError, match="unknown function 'Nope'"):
+        BenchmarkFunction(function="Nope")
 
 
 def test_make_without_import_through_the_module_prefix():
@@ -192,9 +289,24 @@ class TestBadInput:
             match=r"fofly/Sphere-v0 got unknown keyword argument\(s\) "
             r"\['dimension'\]; accepted: dim",
         ):
+            fofly.make("fofly/Sphere-v0", dimension=3)
+        with pytest.raises(TypeError, match=r"accepted: dim, shift_seed, shift, rotate$"):
+            fofly.make("ShiftedSphere", rotation=True)
+        with pytest.raises(TypeError, match=r"\['function'\]; accepted: dim$"):
+            fofly.make("Sphere", function="Rastrigin")  # fixed by the id's spec
+        # Gymnasium's own make: the class refuses it, Gymnasium adds the id and the kwargs
+        with pytest.raises(
+            TypeError,
+            match=r"BenchmarkFunction got unknown keyword argument\(s\) \['dimension'\]; "
+            r"accepted: dim, function was raised .* for fofly/Sphere-v0",
+        ):
             gym.make("fofly/Sphere-v0", dimension=3)
-        with pytest.raises(TypeError, match="accepted: dim, shift_seed, shift, rotate"):
-            gym.make("fofly/ShiftedSphere-v0", rotation=True)
+
+    def test_functions_do_not_render(self):
+        with pytest.warns(UserWarning, match="not in the possible render_modes"):
+            with pytest.raises(ValueError, match="Sphere does not render"):
+                fofly.make("Sphere", render_mode="rgb_array")
+        assert fofly.make("Sphere", render_mode=None).dim == 30
 
     def test_unknown_problem(self):
         with pytest.raises(LookupError, match=r"unknown problem 'Spher'; known: .*Sphere"):
