@@ -1,4 +1,4 @@
-"""Benchmark grids: algorithms x problems x seeds, the paper's presets, and their cells.
+"""Benchmark grids: algorithms x problems x seeds, presets, and their cells.
 
 A *cell* is one (algorithm + hyper-parameters, problem + make kwargs, pop_size, max_iter)
 with a list of seeds; its seeds run as one batched call (the algorithms' ``runs`` axis).
@@ -6,14 +6,9 @@ Run ``k`` (``k = 0 .. runs - 1``) of every cell uses the seed ``seed + k`` (``se
 to 0), handed to the algorithm as a per-run seed list, so a record's seed alone determines
 its numbers, whatever batch or executor ran it (see :mod:`fofly._seeding`).
 
-Presets (the paper's Section 4.1 settings; scipy-de is in every preset):
-
-* ``table3``: the 8 functions of Table 2, D = 30, pop 60, 1000 iterations, 50 runs;
-* ``table4``: YuMi IK (``fofly/YuMiIK-v0``, the paper's target), pop 100, 1000 iterations,
-  50 runs;
-* ``shifted``: the 8 functions shifted off the origin (``fofly/Shifted<Name>-v0``,
-  ``shift_seed`` 0), otherwise as ``table3`` (spec §10.1: the origin bias);
-* ``paper``: all three.
+Nothing here knows an algorithm or problem by name: a population left out is each
+algorithm's ``default_pop_size``, a problem's size is the grid's ``dim`` when its kind is
+in :data:`~fofly.bench.meta.DIM_KINDS`, and presets are data (:mod:`fofly.bench.presets`).
 """
 
 from __future__ import annotations
@@ -24,12 +19,10 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from ..envs.functions import FUNCTIONS
+from .meta import DIM_KINDS, ProblemMeta, algorithm_meta, problem_meta
+from .presets import Preset, get_preset, preset_names
 
 __all__ = [
-    "ALGORITHMS",
-    "DISPLAY_NAMES",
-    "PRESETS",
     "AlgorithmSpec",
     "Cell",
     "Grid",
@@ -40,24 +33,9 @@ __all__ = [
     "display_name",
     "parse_spec",
     "preset_grid",
+    "preset_names",
+    "run_key",
 ]
-
-#: The paper's six algorithms (registry names, Table 3 order) plus the scipy DE baseline.
-ALGORITHMS = ("foa", "lgms-foa", "ae-lgms-foa", "ifoa", "sfoa", "hmfoa", "scipy-de")
-
-#: Registry name -> the paper's display name.
-DISPLAY_NAMES = {
-    "foa": "FOA",
-    "lgms-foa": "LGMS-FOA",
-    "ae-lgms-foa": "AE-LGMS-FOA",
-    "ifoa": "IFOA",
-    "sfoa": "SFOA",
-    "hmfoa": "HMFOA",
-    "scipy-de": "scipy-DE",
-}
-
-_PAPER_FUNCTIONS = tuple(FUNCTIONS)  # Sphere .. Schaffer = f1 .. f8
-_IK_PROBLEMS = ("YuMiIK", "IK")
 
 
 class GridError(ValueError):
@@ -65,8 +43,8 @@ class GridError(ValueError):
 
 
 def display_name(algorithm: str) -> str:
-    """The paper's name of a registry name (``"hmfoa"`` -> ``"HMFOA"``), else the name."""
-    return DISPLAY_NAMES.get(algorithm, algorithm)
+    """The display name its class states (``cls.display_name``), else the registry name."""
+    return algorithm_meta(algorithm).display_name
 
 
 def _kwargs_key(kwargs: dict[str, Any]) -> str:
@@ -91,7 +69,7 @@ class ProblemSpec:
 
     @property
     def name(self) -> str:
-        """The id without namespace and version: ``"Sphere"``, ``"ShiftedSphere"``."""
+        """The id without namespace and version: e.g. ``"Sphere"``."""
         return self.id.split("/", 1)[-1].rsplit("-v", 1)[0]
 
     @property
@@ -100,20 +78,14 @@ class ProblemSpec:
         return _label(self.name, self.kwargs)
 
     @property
-    def is_ik(self) -> bool:
-        """True for the inverse-kinematics problems."""
-        return self.name in _IK_PROBLEMS
+    def meta(self) -> ProblemMeta:
+        """Kind, name, family and registry order of the problem (made once per process)."""
+        return problem_meta(self.id, self.kwargs)
 
     @property
-    def function(self) -> str | None:
-        """The Table 2 function behind a plain or shifted benchmark, else ``None``."""
-        base = self.name.removeprefix("Shifted")
-        return base if base in FUNCTIONS else None
-
-    @property
-    def paper_key(self) -> str | None:
-        """``"f1"`` .. ``"f8"`` for the plain Table 2 functions, else ``None``."""
-        return FUNCTIONS[self.name].key if self.name in FUNCTIONS else None
+    def kind(self) -> str:
+        """What the problem states it is: ``"function"``, ``"shifted"``, ``"ik"``, ..."""
+        return self.meta.kind
 
     def make(self) -> Any:
         """The bare problem (``fofly.make(id, **kwargs)``)."""
@@ -127,7 +99,7 @@ class ProblemSpec:
 
 @dataclass(frozen=True)
 class AlgorithmSpec:
-    """A registry name and the hyper-parameters it runs with (``{}``: the paper's)."""
+    """A registry name and the hyper-parameters it runs with (``{}``: the class defaults)."""
 
     name: str
     hyper: dict[str, Any] = field(default_factory=dict)
@@ -179,9 +151,16 @@ def run_key(algorithm: str, problem: dict[str, Any], settings: dict[str, Any], s
 
 @dataclass
 class Grid:
-    """A list of cells; ``runs`` is the number of runs they hold together."""
+    """A list of cells; ``runs`` is the number of runs they hold together.
+
+    ``order``: algorithm names in table order (the order they were given in);
+    ``notes``: what building the grid left out and why (e.g. an optional algorithm that is
+    not installed), for the caller to show.
+    """
 
     cells: list[Cell]
+    order: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
 
     @property
     def runs(self) -> int:
@@ -194,7 +173,9 @@ class Grid:
             for c in other.cells
             if (c.algorithm, c.problem, c.pop_size, c.max_iter, c.seeds) not in seen
         ]
-        return Grid(self.cells + extra)
+        order = list(dict.fromkeys([*self.order, *other.order]))
+        notes = list(dict.fromkeys([*self.notes, *other.notes]))
+        return Grid(self.cells + extra, order, notes)
 
 
 # -- parsing -------------------------------------------------------------------------------
@@ -216,8 +197,8 @@ def _value(text: str) -> Any:
 def parse_spec(text: str) -> tuple[str, dict[str, Any]]:
     """``"name:key=value,key=value"`` -> ``(name, {key: value})``; values parsed as JSON.
 
-    >>> parse_spec("ShiftedSphere:dim=10,shift_seed=3")
-    ('ShiftedSphere', {'dim': 10, 'shift_seed': 3})
+    >>> parse_spec("Rastrigin:dim=10,seed=3")
+    ('Rastrigin', {'dim': 10, 'seed': 3})
     """
     if not isinstance(text, str) or not text.strip():
         raise GridError(f"expected a name, optionally followed by :key=value,...; got {text!r}")
@@ -262,14 +243,19 @@ def _as_int(name: str, value: Any, minimum: int) -> int:
 
 
 def problem_spec(text: str | ProblemSpec, dim: int | None = None) -> ProblemSpec:
-    """A :class:`ProblemSpec` from ``"Name:key=value"``; ``dim`` fills a function's D."""
+    """A :class:`ProblemSpec` from ``"Name:key=value"``; ``dim`` fills the D of a problem
+    whose kind is in :data:`~fofly.bench.meta.DIM_KINDS` (its own ``dim=`` wins)."""
     if isinstance(text, ProblemSpec):
         return text
     name, kwargs = parse_spec(text)
     pid = _problem_id(name)
-    spec = ProblemSpec(pid, kwargs)
-    if spec.function is not None and dim is not None:
-        kwargs.setdefault("dim", dim)
+    if dim is not None and "dim" not in kwargs:
+        try:
+            kind = problem_meta(pid, kwargs).kind
+        except (TypeError, ValueError) as exc:
+            raise GridError(f"problem {_label(name, kwargs)}: {exc}") from None
+        if kind in DIM_KINDS:
+            kwargs["dim"] = dim
     return ProblemSpec(pid, kwargs)
 
 
@@ -295,8 +281,8 @@ def build_grid(
 ) -> Grid:
     """Every algorithm on every problem with seeds ``seed .. seed + runs - 1``.
 
-    ``pop_size=None`` takes the paper's population: 100 for IK, 60 otherwise.  ``dim`` is
-    the default D of the benchmark functions (a problem's own ``dim=`` wins).  ``batch``
+    ``pop_size=None`` takes each algorithm's ``default_pop_size``.  ``dim`` is the default
+    D of the problems whose kind takes one (a problem's own ``dim=`` wins).  ``batch``
     splits each cell's seeds into batched calls of at most that many runs (default: all).
     """
     if not algorithms:
@@ -316,71 +302,80 @@ def build_grid(
     chunks = [tuple(seeds[i : i + batch]) for i in range(0, runs, batch)]
     cells = []
     for p in probs:
-        m = pop_size if pop_size is not None else (100 if p.is_ik else 60)
         for a in algos:
+            m = pop_size if pop_size is not None else algorithm_meta(a.name).default_pop_size
             cells += [Cell(a, p, m, max_iter, c) for c in chunks]
-    return Grid(cells)
+    return Grid(cells, list(dict.fromkeys(a.name for a in algos)))
 
 
-def _functions(prefix: str = "") -> list[str]:
-    return [f"{prefix}{name}" for name in _PAPER_FUNCTIONS]
+def _installed(spec: str) -> str | None:
+    """``None`` if the algorithm of ``spec`` can be loaded, else why not."""
+    from .. import algorithms
 
-
-#: name -> (problems, pop_size, description); all presets: every algorithm, 1000 iterations.
-PRESETS: dict[str, tuple[list[str], int, str]] = {
-    "table3": (_functions(), 60, "Table 3: the 8 Table 2 functions, D = 30, pop 60"),
-    "table4": (["YuMiIK"], 100, "Table 4: YuMi IK at the paper's target (eq. 25), pop 100"),
-    "shifted": (_functions("Shifted"), 60, "Table 3 on the shifted functions f(x - o)"),
-}
-_UNIONS = {"paper": ("table3", "table4", "shifted")}
-
-
-def preset_names() -> list[str]:
-    """Every preset name, the union ``paper`` last."""
-    return [*PRESETS, *_UNIONS]
+    name = parse_spec(spec)[0].lower()
+    if name not in algorithms.available():
+        return "not installed"
+    try:
+        algorithms.get(name)
+    except Exception as exc:  # a missing optional dependency, a broken plugin
+        return str(exc)
+    return None
 
 
 def preset_grid(
-    name: str,
+    name: str | Preset,
     *,
     algorithms: Sequence[str | AlgorithmSpec] | None = None,
-    runs: int = 50,
+    runs: int | None = None,
     seed: int = 0,
-    max_iter: int = 1000,
+    max_iter: int | None = None,
     pop_size: int | None = None,
     batch: int | None = None,
 ) -> Grid:
-    """The grid of a preset (``table3``, ``table4``, ``shifted``, ``paper``).
+    """The grid of a registered preset (or of a :class:`Preset` given as is).
 
-    Defaults are the paper's (50 runs, 1000 iterations, its population, all seven
-    algorithms); every one can be overridden, e.g. for a quick look.
+    Defaults are the preset's (its runs, budget, population and algorithms); every one can
+    be overridden, e.g. for a quick look.  The preset's optional algorithms that are not
+    installed are left out, each with a line in ``grid.notes``.
     """
-    if name in _UNIONS:
+    if isinstance(name, Preset):
+        preset = name
+    else:
+        try:
+            preset = get_preset(name)
+        except LookupError:
+            raise GridError(
+                f"unknown preset {name!r}; known: {', '.join(preset_names())}"
+            ) from None
+    kw = {"runs": runs, "seed": seed, "max_iter": max_iter, "pop_size": pop_size, "batch": batch}
+    if preset.parts:
         grid = Grid([])
-        for part in _UNIONS[name]:
-            grid = grid + preset_grid(
-                part,
-                algorithms=algorithms,
-                runs=runs,
-                seed=seed,
-                max_iter=max_iter,
-                pop_size=pop_size,
-                batch=batch,
-            )
+        for part in preset.parts:
+            grid = grid + preset_grid(part, algorithms=algorithms, **kw)
         return grid
-    if name not in PRESETS:
-        raise GridError(f"unknown preset {name!r}; known: {', '.join(preset_names())}")
-    problems, m, _ = PRESETS[name]
-    return build_grid(
-        list(algorithms or ALGORITHMS),
-        problems,
-        runs=runs,
+    notes = []
+    if algorithms is None:
+        algos: list[str | AlgorithmSpec] = list(preset.algorithms)
+        for spec in preset.optional:
+            why = _installed(spec)
+            if why is None:
+                algos.append(spec)
+            else:
+                notes.append(f"preset {preset.name}: {spec} skipped ({why})")
+    else:
+        algos = list(algorithms)
+    grid = build_grid(
+        algos,
+        list(preset.problems),
+        runs=preset.runs if runs is None else runs,
         seed=seed,
-        pop_size=m if pop_size is None else pop_size,
-        max_iter=max_iter,
-        dim=30,
+        pop_size=preset.pop_size if pop_size is None else pop_size,
+        max_iter=preset.max_iter if max_iter is None else max_iter,
+        dim=preset.dim,
         batch=batch,
     )
+    grid.notes += notes
+    return grid
 
 
 def check_grid(grid: Grid) -> None:

@@ -1,17 +1,38 @@
-"""Progress of a long grid on the terminal: runs done / total, elapsed time, ETA.
+"""Progress of a long grid on the terminal through ``tqdm``: runs done / total, elapsed, ETA.
 
-On a TTY a single line on stderr is rewritten in place; otherwise a plain line is printed
-at most every ``interval`` seconds (and at the end), so logs stay short.  ``quiet=True``
-prints nothing.
+On a TTY tqdm rewrites one line on stderr in place; otherwise (a log file) it writes at
+most once every ``interval`` seconds, plus the first and the last state.  ``quiet=True``
+writes nothing.
 """
 
 from __future__ import annotations
 
 import sys
-import time
 from typing import TextIO
 
-__all__ = ["Progress", "format_seconds"]
+from tqdm import tqdm
+
+__all__ = ["BAR_FORMAT", "Progress", "format_seconds"]
+
+#: The line: ``bench 120/350 runs (34%), 01:02 elapsed, ETA 02:01``.
+BAR_FORMAT = (
+    "{desc} {n_fmt}/{total_fmt} runs ({percentage:.0f}%), {elapsed} elapsed, ETA {remaining}"
+)
+
+
+class _Lines:
+    """A log stream for tqdm: each redraw (carriage return + text) becomes a line of its own."""
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+
+    def write(self, s: str) -> None:
+        s = s.replace("\r", "").rstrip()
+        if s:
+            self.stream.write(s + "\n")
+
+    def flush(self) -> None:
+        self.stream.flush()
 
 
 def format_seconds(s: float) -> str:
@@ -27,7 +48,7 @@ def format_seconds(s: float) -> str:
 
 
 class Progress:
-    """Counts finished runs of ``total`` and shows the rate-based ETA."""
+    """Counts finished runs of ``total`` (a thin face over a ``tqdm`` bar)."""
 
     def __init__(
         self,
@@ -39,51 +60,45 @@ class Progress:
         label: str = "bench",
     ) -> None:
         self.total = total
-        self.done = 0
         self.quiet = quiet
         self.stream = sys.stderr if stream is None else stream
         self.interval = interval
         self.label = label
-        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
-        self._t0 = time.perf_counter()
-        self._last = -float("inf")
+        tty = bool(getattr(self.stream, "isatty", lambda: False)())
+        self._bar = tqdm(
+            total=total,
+            desc=label,
+            unit="run",
+            file=self.stream if tty else _Lines(self.stream),
+            disable=quiet,
+            bar_format=BAR_FORMAT,
+            mininterval=0.1 if tty else interval,
+            maxinterval=max(interval, 0.1) if tty else float("inf"),
+            dynamic_ncols=tty,
+            leave=True,
+            delay=0,
+        )
+
+    @property
+    def done(self) -> int:
+        return int(self._bar.n)
 
     @property
     def elapsed(self) -> float:
-        return time.perf_counter() - self._t0
+        return float(self._bar.format_dict["elapsed"])
 
     def line(self) -> str:
-        """The status text: ``bench 120/350 runs (34%), 1m02s elapsed, ETA 2m01s``."""
-        pct = 100.0 * self.done / self.total if self.total else 100.0
-        text = f"{self.label} {self.done}/{self.total} runs ({pct:.0f}%), "
-        text += f"{format_seconds(self.elapsed)} elapsed"
-        if 0 < self.done < self.total:
-            eta = self.elapsed / self.done * (self.total - self.done)
-            text += f", ETA {format_seconds(eta)}"
-        return text
+        """The status text, as tqdm draws it."""
+        return tqdm.format_meter(**{**self._bar.format_dict, "bar_format": BAR_FORMAT})
 
     def start(self) -> None:
-        self._emit(force=True)
+        """tqdm draws the first state when the bar is made: nothing to do."""
 
     def update(self, n: int) -> None:
         """``n`` more runs finished."""
-        self.done += n
-        self._emit(force=self.done >= self.total)
+        self._bar.update(n)
+        if self.done >= self.total:
+            self._bar.refresh()
 
     def close(self) -> None:
-        if not self.quiet and self._tty:
-            self.stream.write("\n")
-            self.stream.flush()
-
-    def _emit(self, force: bool = False) -> None:
-        if self.quiet:
-            return
-        now = time.perf_counter()
-        if self._tty:
-            self.stream.write("\r\x1b[K" + self.line())
-        elif force or now - self._last >= self.interval:
-            self.stream.write(self.line() + "\n")
-        else:
-            return
-        self._last = now
-        self.stream.flush()
+        self._bar.close()

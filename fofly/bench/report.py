@@ -1,23 +1,30 @@
-"""Tables from a results file, in the layout of the paper's Tables 3, 4, 5 and 6.
+"""Tables and figures from a results file, grouped by the kind each problem states.
 
-* **Table 3 layout** (the benchmark functions, any D / pop / budget): one block of rows per
-  function (Best, Mean, Worst, Std, SR), one column per algorithm, each measured value
-  followed by the paper's in parentheses where the paper has one.
-* **Shifted functions**: the same layout; beside each value, in brackets, the same
-  algorithm's value on the unshifted function at the same settings (the origin bias).
-* **Table 4 layout** (IK and any other single problem): rows Best, Worst, Mean, Std, SR.
-* **Tables 5 and 6** (IK): the joint vector of each algorithm's best run and its pose
-  errors, desired minus actual (``T* - T``, rotation entries n, o, a and position p in mm).
+* **Function tables** (problems of kind ``"function"`` or ``"bbob"``, at one D /
+  population / budget): one block of rows per problem (Best, Mean, Worst, Std, SR), one
+  column per algorithm.
+* **Shifted functions** (kind ``"shifted"``): the same layout; beside each value, in
+  brackets, the same algorithm's value on the plain problem of the same family at the
+  same settings (the origin bias).
+* **Single problems** (any other kind): rows Best, Worst, Mean, Std, SR; for a problem
+  that offers ``pose_error_entries`` (inverse kinematics) also the joint vector of each
+  algorithm's best run and its pose errors, desired minus actual (``T* - T``: rotation
+  entries n, o, a and position p in mm, their norm and the rotation angle).
 
-Every table has a Markdown form (4 significant digits) and a CSV form (full precision,
-the paper's value in its own column).  The report is a pure function of the records: the
-same results give the same files, whatever order the runs finished in.
+Published values (a paper's) come from an optional :class:`Reference` and are shown in
+parentheses; the bench knows none itself.  Columns are in table order: the algorithms
+named in ``order`` first, as listed, then the others by display name, each variant
+(hyper-parameters given) after its default.  Every table has a Markdown form (4
+significant digits, through ``tabulate``) and a CSV form (full precision, the reference
+value in its own column).  The report is a pure function of the records: the same results
+give the same files, whatever order the runs finished in.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import json
 import math
 import os
 from collections.abc import Iterable, Sequence
@@ -26,42 +33,78 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tabulate import tabulate
 
-from .. import paper
-from .grid import ALGORITHMS, AlgorithmSpec, display_name
+from .grid import AlgorithmSpec
 from .plots import DEFAULT_FLOOR, plot_convergence
 from .results import ResultsError, RunRecord
 from .stats import DEFAULT_SR_THRESHOLD, Experiment, Stats, group_records, summarize
 
 __all__ = [
+    "MULTI_KINDS",
+    "POSE_ENTRIES",
+    "SECTION_TITLES",
+    "Reference",
     "Section",
     "Table",
+    "algorithm_order",
     "build_sections",
     "fmt",
     "write_report",
 ]
 
-TABLE3_STATS = ("Best", "Mean", "Worst", "Std", "SR")
-TABLE4_STATS = ("Best", "Worst", "Mean", "Std", "SR")
-_T6_LABELS = {
-    **{k: f"{k[0]}_{k[1]}* - {k[0]}_{k[1]}" for k in paper.TABLE6_ENTRIES},
-    **{k: f"{k[0]}_{k[1]}* - {k[0]}_{k[1]} (mm)" for k in ("px", "py", "pz")},
+FUNCTION_STATS = ("Best", "Mean", "Worst", "Std", "SR")
+SINGLE_STATS = ("Best", "Worst", "Mean", "Std", "SR")
+
+#: Problem kinds shown as one table per setting with one block of rows per problem.
+MULTI_KINDS = ("function", "bbob", "shifted")
+#: Section titles by problem kind (any other kind: one section per problem, its label).
+SECTION_TITLES = {
+    "function": "Benchmark functions",
+    "bbob": "BBOB functions",
+    "shifted": "Shifted functions",
+}
+#: Entries of a pose error ``T* - T``: the rotation's columns n, o, a and the position p.
+POSE_ENTRIES = ("nx", "ny", "nz", "ox", "oy", "oz", "ax", "ay", "az", "px", "py", "pz")
+_POSE_LABELS = {
+    **{k: f"{k[0]}_{k[1]}* - {k[0]}_{k[1]}" for k in POSE_ENTRIES[:9]},
+    **{k: f"{k[0]}_{k[1]}* - {k[0]}_{k[1]} (mm)" for k in POSE_ENTRIES[9:]},
     "position": "\\|p* - p\\| (mm)",
     "orientation": "angle(R*ᵀR) (rad)",
 }
 
 
-def _paper_pose(algorithm: str, key: str) -> float | None:
-    """A Table 6 entry of the paper; the norms computed from its entries."""
-    row = paper.TABLE6.get(algorithm)
-    if row is None:
+class Reference:
+    """Published values shown beside the measured ones; every method may return ``None``.
+
+    Subclass it and override what you have (the paper application's ``PaperReference``
+    is one).  ``name`` is how the values are announced: "the paper's".
+    """
+
+    name: str = "reference"
+
+    def value(self, exp: Experiment, algorithm: AlgorithmSpec, stat: str) -> float | None:
+        """``stat`` (Best, Mean, Worst, Std, SR in percent) of ``algorithm`` on ``exp``."""
         return None
-    if key == "position":
-        return math.sqrt(sum(row[k] ** 2 for k in ("px", "py", "pz")))
-    if key == "orientation":
-        s = math.sqrt(sum(row[k] ** 2 for k in paper.TABLE6_ENTRIES[:9])) / math.sqrt(8.0)
-        return 2.0 * math.asin(min(s, 1.0))
-    return row[key]
+
+    def caption(self, exp: Experiment) -> str | None:
+        """A sentence saying what the parenthesised values of ``exp``'s table are."""
+        return None
+
+    def problem_label(self, exp: Experiment) -> str | None:
+        """A row label for ``exp``'s problem (e.g. ``"f1"``), else the problem's name."""
+        return None
+
+    def solution(self, exp: Experiment, algorithm: AlgorithmSpec) -> Sequence[float] | None:
+        """A published best joint vector."""
+        return None
+
+    def pose_error(self, exp: Experiment, algorithm: AlgorithmSpec, entry: str) -> float | None:
+        """A published pose error entry (:data:`POSE_ENTRIES`, ``position``, ``orientation``)."""
+        return None
+
+
+_NONE = Reference()
 
 
 def fmt(v: float | None) -> str:
@@ -93,15 +136,12 @@ class Table:
     csv_header: list[str]
     csv_rows: list[list[Any]]
 
-    def markdown(self) -> str:
-        out = (
-            [f"### {self.title}", "", self.caption, ""]
-            if self.caption
-            else [f"### {self.title}", ""]
-        )
-        out.append("| " + " | ".join(self.header) + " |")
-        out.append("|" + "|".join(" --- " for _ in self.header) + "|")
-        out += ["| " + " | ".join(r) + " |" for r in self.rows]
+    def markdown(self, heading: str = "###") -> str:
+        """The table under a ``heading`` title, its caption, in GitHub Markdown."""
+        out = [f"{heading} {self.title}", ""]
+        if self.caption:
+            out += [self.caption, ""]
+        out.append(tabulate(self.rows, self.header, tablefmt="github", disable_numparse=True))
         return "\n".join(out) + "\n"
 
     def csv(self) -> str:
@@ -121,37 +161,25 @@ class Section:
 
     slug: str
     title: str
+    kind: str
     tables: list[Table]
     panels: list[tuple[str, list[Stats]]]
     stats: dict[Experiment, dict[AlgorithmSpec, Stats]] = field(default_factory=dict)
 
 
-def _algo_order(algos: Iterable[AlgorithmSpec]) -> list[AlgorithmSpec]:
-    def key(a: AlgorithmSpec) -> tuple[float, str]:
-        rank = ALGORITHMS.index(a.name) if a.name in ALGORITHMS else len(ALGORITHMS)
-        return (rank + (0.5 if a.hyper else 0.0), a.label)
+def algorithm_order(
+    algos: Iterable[AlgorithmSpec], order: Sequence[str] | None = None
+) -> list[AlgorithmSpec]:
+    """``algos`` in table order: those named in ``order`` as listed, then by display name;
+    a variant (hyper-parameters given) right after its default."""
+    rank = {n: i for i, n in enumerate(order or ())}
+
+    def key(a: AlgorithmSpec) -> tuple[int, str, int, str]:
+        r = rank.get(a.name, len(rank))
+        base = "" if a.name in rank else AlgorithmSpec(a.name).label.lower()
+        return (r, base, 1 if a.hyper else 0, json.dumps(a.hyper, sort_keys=True))
 
     return sorted(set(algos), key=key)
-
-
-def _paper3(exp: Experiment, algo: AlgorithmSpec, stat: str) -> float | None:
-    key = exp.problem.paper_key
-    if key is None or algo.hyper or stat == "SR":
-        return None
-    return paper.TABLE3.get(key, {}).get(display_name(algo.name), {}).get(stat)
-
-
-def _is_paper_ik(exp: Experiment) -> bool:
-    return exp.problem.name == "YuMiIK" and not exp.problem.kwargs
-
-
-def _paper4(exp: Experiment, algo: AlgorithmSpec, stat: str) -> float | None:
-    if not _is_paper_ik(exp) or algo.hyper:
-        return None
-    row = paper.TABLE4.get(display_name(algo.name))
-    if row is None:
-        return None
-    return row["SR_percent"] if stat == "SR" else row[stat]
 
 
 def _settings_text(exps: Sequence[Experiment], stats: Iterable[Stats]) -> str:
@@ -168,120 +196,117 @@ def _kwargs_text(exp: Experiment) -> str:
     return ",".join(f"{k}={v}" for k, v in sorted(kw.items()))
 
 
-def _stats_grid(
-    algos: dict[AlgorithmSpec, list[RunRecord]], threshold: float
-) -> dict[AlgorithmSpec, Stats]:
-    return {a: summarize(runs, threshold) for a, runs in algos.items()}
+_STD_NOTE = "Std: population standard deviation (ddof = 0)."
 
 
-def _table3(
+def _function_table(
     slug: str,
     title: str,
     exps: list[Experiment],
     stats: dict[Experiment, dict[AlgorithmSpec, Stats]],
-    beside: Any,
-    beside_name: str,
+    order: Sequence[str] | None,
+    reference: Reference,
+    unshifted: Any,
     threshold: float,
 ) -> Table:
-    algos = _algo_order(a for e in exps for a in stats[e])
+    algos = algorithm_order((a for e in exps for a in stats[e]), order)
+    beside_name = reference.name if unshifted is None else "unshifted"
     header = ["Function", "", *[a.label for a in algos]]
-    csv_header = ["problem", "paper_key", "stat"]
+    csv_header = ["problem", "label", "stat"]
     for a in algos:
         csv_header += [a.label, f"{a.label} ({beside_name})"]
     rows, csv_rows = [], []
     for e in exps:
-        name = e.problem.paper_key or e.problem.function or e.problem.name
-        if e.problem.name.startswith("Shifted"):
-            name = f"{e.problem.function} shifted"
-        for stat in TABLE3_STATS:
-            cells = [f"{name}" if stat == "Best" else "", stat]
-            crow: list[Any] = [e.problem.name, e.problem.paper_key or "", stat]
+        name = reference.problem_label(e) or e.problem.meta.name
+        for stat in FUNCTION_STATS:
+            cells = [name if stat == "Best" else "", stat]
+            crow: list[Any] = [e.problem.meta.name, name, stat]
             for a in algos:
                 s = stats[e].get(a)
                 v = None if s is None else s.value(stat)
-                b = beside(e, a, stat)
+                b = reference.value(e, a, stat) if unshifted is None else unshifted(e, a, stat)
                 text = _fmt_stat(stat, v)
                 if b is not None:
-                    text += (
-                        f" ({_fmt_stat(stat, b)})"
-                        if beside_name == "paper"
-                        else f" [{_fmt_stat(stat, b)}]"
-                    )
+                    b_text = _fmt_stat(stat, b)
+                    text += f" ({b_text})" if unshifted is None else f" [{b_text}]"
                 cells.append(text)
                 crow += [v, b]
             rows.append(cells)
             csv_rows.append(crow)
     cap = f"{_settings_text(exps, [s for e in exps for s in stats[e].values()])}. "
-    cap += f"SR: share of runs with f - f* <= {threshold:g}. "
-    if beside_name == "paper":
-        cap += (
-            "In parentheses: the paper's Table 3 (D = 30, population 60, 1000 iterations, 50 runs)."
-        )
-    else:
-        cap += (
-            f"In brackets: the same algorithm on the {beside_name} function at the same settings."
-        )
+    cap += f"SR: share of runs with f - f* <= {threshold:g}. {_STD_NOTE}"
+    if unshifted is not None:
+        cap += " In brackets: the same algorithm on the unshifted function at the same settings."
+    elif (ref := reference.caption(exps[0])) is not None:
+        cap += f" {ref}"
     kw = _kwargs_text(exps[0])
     if kw:
         cap += f" Problem settings: {kw}."
     return Table(slug, title, cap, header, rows, csv_header, csv_rows)
 
 
-def _table4(
-    slug: str, exp: Experiment, stats: dict[AlgorithmSpec, Stats], threshold: float
+def _single_table(
+    slug: str,
+    exp: Experiment,
+    stats: dict[AlgorithmSpec, Stats],
+    order: Sequence[str] | None,
+    reference: Reference,
+    threshold: float,
 ) -> Table:
-    algos = _algo_order(stats)
+    algos = algorithm_order(stats, order)
     header = ["", *[a.label for a in algos]]
     csv_header = ["stat"]
     for a in algos:
-        csv_header += [a.label, f"{a.label} (paper)"]
+        csv_header += [a.label, f"{a.label} ({reference.name})"]
     rows, csv_rows = [], []
-    for stat in TABLE4_STATS:
+    for stat in SINGLE_STATS:
         cells = [stat if stat != "SR" else "SR (%)"]
         crow: list[Any] = [stat]
         for a in algos:
             v = stats[a].value(stat)
-            b = _paper4(exp, a, stat)
+            b = reference.value(exp, a, stat)
             text = _fmt_stat(stat, v) + (f" ({_fmt_stat(stat, b)})" if b is not None else "")
             cells.append(text)
             crow += [v, b]
         rows.append(cells)
         csv_rows.append(crow)
     cap = f"{exp.problem.label}: {_settings_text([exp], stats.values())}. "
-    cap += f"SR: share of runs with f - f* <= {threshold:g}."
-    if _is_paper_ik(exp):
-        cap += " In parentheses: the paper's Table 4 (population 100, 1000 iterations, 50 runs)."
-    return Table(
-        slug, f"Table 4 layout: {exp.problem.label}", cap, header, rows, csv_header, csv_rows
-    )
+    cap += f"SR: share of runs with f - f* <= {threshold:g}. {_STD_NOTE}"
+    if (ref := reference.caption(exp)) is not None:
+        cap += f" {ref}"
+    return Table(slug, f"Fitness: {exp.problem.label}", cap, header, rows, csv_header, csv_rows)
 
 
-def _pose_errors(problem: Any, x: Sequence[float]) -> dict[str, float] | None:
-    """Table 6 entries (desired - actual, position in mm) of joint vector ``x``, plus the
+def pose_errors(problem: Any, x: Sequence[float]) -> dict[str, float] | None:
+    """Pose error entries (desired - actual, position in mm) of joint vector ``x``, plus the
     position error (mm) and orientation error (rad), if the problem offers them."""
     entries = getattr(problem, "pose_error_entries", None)
     if entries is None:
         return None
     q = np.asarray(x, dtype=np.float64)
-    out = dict(zip(paper.TABLE6_ENTRIES, np.asarray(entries(q)).tolist(), strict=True))
+    out = dict(zip(POSE_ENTRIES, np.asarray(entries(q)).tolist(), strict=True))
     pos, ang = problem.pose_errors(q)
     out["position"], out["orientation"] = float(pos), float(ang)
     return out
 
 
-def _table5_6(slug: str, exp: Experiment, stats: dict[AlgorithmSpec, Stats]) -> list[Table]:
-    algos = _algo_order(stats)
+def _solution_tables(
+    slug: str,
+    exp: Experiment,
+    stats: dict[AlgorithmSpec, Stats],
+    order: Sequence[str] | None,
+    reference: Reference,
+) -> list[Table]:
+    algos = algorithm_order(stats, order)
     problem = exp.problem.make()
-    paper_ik = _is_paper_ik(exp)
     names = [a.label for a in algos]
-    # Table 5: the best run's joint vector
     dim = len(stats[algos[0]].best_run.best_x)
     rows5, csv5 = [], []
     for j in range(dim):
         cells, crow = [f"θ{j + 1} (rad)"], [f"theta{j + 1}"]
         for a in algos:
             v = stats[a].best_run.best_x[j]
-            b = paper.TABLE5.get(display_name(a.name)) if paper_ik and not a.hyper else None
+            b = reference.solution(exp, a)
             bj = b[j] if b is not None and j < len(b) else None
             cells.append(fmt(v) + (f" ({fmt(bj)})" if bj is not None else ""))
             crow += [v, bj]
@@ -296,41 +321,37 @@ def _table5_6(slug: str, exp: Experiment, stats: dict[AlgorithmSpec, Stats]) -> 
     csv5.append(crow)
     csv_head = ["entry"]
     for n in names:
-        csv_head += [n, f"{n} (paper)"]
+        csv_head += [n, f"{n} ({reference.name})"]
     cap5 = "The joint vector of each algorithm's best run (its seed in the last row)."
-    if paper_ik:
-        cap5 += " In parentheses: the paper's Table 5 (one best solution per algorithm)."
     t5 = Table(
-        f"{slug}_table5",
-        f"Table 5 layout: best solutions, {exp.problem.label}",
+        f"{slug}_solutions",
+        f"Best solutions: {exp.problem.label}",
         cap5,
         ["", *names],
         rows5,
         csv_head,
         csv5,
     )
-    errs = {a: _pose_errors(problem, stats[a].best_run.best_x) for a in algos}
+    errs = {a: pose_errors(problem, stats[a].best_run.best_x) for a in algos}
     if any(e is None for e in errs.values()):
         return [t5]
     rows6, csv6 = [], []
-    for k in (*paper.TABLE6_ENTRIES, "position", "orientation"):
-        cells, crow = [_T6_LABELS[k]], [k]
+    for k in (*POSE_ENTRIES, "position", "orientation"):
+        cells, crow = [_POSE_LABELS[k]], [k]
         for a in algos:
             v = errs[a][k]  # type: ignore[index]
-            b = _paper_pose(display_name(a.name), k) if paper_ik and not a.hyper else None
+            b = reference.pose_error(exp, a, k)
             cells.append(fmt(v) + (f" ({fmt(b)})" if b is not None else ""))
             crow += [v, b]
         rows6.append(cells)
         csv6.append(crow)
     cap6 = (
-        "Pose errors of the Table 5 solutions, desired minus actual (T* - T), and their "
-        "position norm and rotation angle (for the paper's, computed from its printed entries)."
+        "Pose errors of the best solutions, desired minus actual (T* - T), and their "
+        "position norm and rotation angle."
     )
-    if paper_ik:
-        cap6 += " In parentheses: the paper's Table 6."
     t6 = Table(
-        f"{slug}_table6",
-        f"Table 6 layout: pose errors, {exp.problem.label}",
+        f"{slug}_pose_errors",
+        f"Pose errors: {exp.problem.label}",
         cap6,
         ["", *names],
         rows6,
@@ -353,85 +374,91 @@ def _settings_slug(e: Experiment, extra: str = "") -> str:
     return "_".join(([extra] if extra else []) + parts)
 
 
+def _settings_key(e: Experiment) -> tuple:
+    kw = tuple(sorted((k, repr(v)) for k, v in e.problem.kwargs.items()))
+    return (e.pop_size, e.max_iter, kw)
+
+
 def build_sections(
-    records: Iterable[RunRecord], threshold: float = DEFAULT_SR_THRESHOLD
+    records: Iterable[RunRecord],
+    threshold: float = DEFAULT_SR_THRESHOLD,
+    *,
+    reference: Reference | None = None,
+    order: Sequence[str] | None = None,
 ) -> list[Section]:
-    """The report's sections: functions (Table 3), shifted functions, IK (Tables 4-6), other."""
+    """The report's sections: one per (multi-problem kind, setting), then one per single
+    problem, each with its tables and convergence panels."""
     threshold = _check_threshold(threshold)
+    reference = reference or _NONE
     groups = group_records(records)
-    stats = {e: _stats_grid(a, threshold) for e, a in groups.items()}
-
-    def settings(e: Experiment) -> tuple:
-        kw = tuple(sorted((k, repr(v)) for k, v in e.problem.kwargs.items()))
-        return (e.pop_size, e.max_iter, kw)
-
-    plain: dict[tuple, list[Experiment]] = {}
-    shifted: dict[tuple, list[Experiment]] = {}
+    stats = {e: {a: summarize(r, threshold) for a, r in g.items()} for e, g in groups.items()}
+    multi: dict[tuple[str, tuple], list[Experiment]] = {}
     single: list[Experiment] = []
     for e in stats:
-        if e.problem.paper_key is not None:
-            plain.setdefault(settings(e), []).append(e)
-        elif e.problem.function is not None:
-            shifted.setdefault(settings(e), []).append(e)
+        kind = e.problem.kind
+        if kind in MULTI_KINDS:
+            multi.setdefault((kind, _settings_key(e)), []).append(e)
         else:
             single.append(e)
-    fkeys = list(paper.TABLE2_SEARCH_SPACE)
-    from ..envs.functions import FUNCTIONS
 
-    fnames = list(FUNCTIONS)
+    def unshifted(e: Experiment, a: AlgorithmSpec, stat: str) -> float | None:
+        dim = e.problem.kwargs.get("dim")
+        for u in stats:
+            if (
+                u.problem.kind == "function"
+                and u.problem.meta.family == e.problem.meta.family
+                and u.problem.kwargs == ({"dim": dim} if dim is not None else {})
+                and (u.pop_size, u.max_iter) == (e.pop_size, e.max_iter)
+                and a in stats[u]
+            ):
+                return stats[u][a].value(stat)
+        return None
+
     sections: list[Section] = []
-    for key in sorted(plain):
-        exps = sorted(plain[key], key=lambda e: fkeys.index(e.problem.paper_key))
-        slug = _settings_slug(exps[0], "functions")
-        t = _table3(
-            slug, "Table 3 layout: benchmark functions", exps, stats, _paper3, "paper", threshold
+    kinds = {k: i for i, k in enumerate(MULTI_KINDS)}
+    for kind, key in sorted(multi, key=lambda k: (kinds[k[0]], k[1])):
+        exps = sorted(multi[kind, key], key=lambda e: (e.problem.meta.order, e.problem.label))
+        title = SECTION_TITLES[kind]
+        slug = _settings_slug(exps[0], _slug(kind if kind != "function" else "functions"))
+        t = _function_table(
+            slug,
+            title,
+            exps,
+            stats,
+            order,
+            reference,
+            unshifted if kind == "shifted" else None,
+            threshold,
         )
-        panels = [(f"{e.problem.paper_key} {e.problem.name}", _ordered(stats[e])) for e in exps]
-        sections.append(
-            Section(slug, "Benchmark functions", [t], panels, {e: stats[e] for e in exps})
-        )
-    for key in sorted(shifted):
-        exps = sorted(shifted[key], key=lambda e: fnames.index(e.problem.function))
-
-        def unshifted(e: Experiment, a: AlgorithmSpec, stat: str) -> float | None:
-            kw = {k: v for k, v in e.problem.kwargs.items() if k == "dim"}
-            for u in stats:
-                if (
-                    u.problem.name == e.problem.function
-                    and u.problem.kwargs == kw
-                    and (u.pop_size, u.max_iter) == (e.pop_size, e.max_iter)
-                    and a in stats[u]
-                ):
-                    return stats[u][a].value(stat)
-            return None
-
-        slug = _settings_slug(exps[0], "shifted")
-        t = _table3(
-            slug, "Shifted functions f(x - o)", exps, stats, unshifted, "unshifted", threshold
-        )
-        panels = [(f"{e.problem.function} shifted", _ordered(stats[e])) for e in exps]
-        sections.append(
-            Section(slug, "Shifted functions", [t], panels, {e: stats[e] for e in exps})
-        )
+        panels = [
+            (reference.problem_label(e) or e.problem.meta.name, _ordered(stats[e], order))
+            for e in exps
+        ]
+        if kind == "function":
+            panels = [
+                (f"{lb} {e.problem.meta.name}" if lb != e.problem.meta.name else lb, p)
+                for e, (lb, p) in zip(exps, panels, strict=True)
+            ]
+        sections.append(Section(slug, title, kind, [t], panels, {e: stats[e] for e in exps}))
     for e in sorted(single, key=lambda e: (e.problem.label, e.pop_size, e.max_iter)):
         slug = _settings_slug(e, _slug(e.problem.name))
-        tables = [_table4(slug, e, stats[e], threshold)]
-        if e.problem.is_ik:
-            tables += _table5_6(slug, e, stats[e])
+        tables = [_single_table(slug, e, stats[e], order, reference, threshold)]
+        tables += _solution_tables(slug, e, stats[e], order, reference)
         sections.append(
             Section(
                 slug,
                 e.problem.label,
+                e.problem.kind,
                 tables,
-                [(e.problem.label, _ordered(stats[e]))],
+                [(e.problem.label, _ordered(stats[e], order))],
                 {e: stats[e]},
             )
         )
     return sections
 
 
-def _ordered(stats: dict[AlgorithmSpec, Stats]) -> list[Stats]:
-    return [stats[a] for a in _algo_order(stats)]
+def _ordered(stats: dict[AlgorithmSpec, Stats], order: Sequence[str] | None) -> list[Stats]:
+    return [stats[a] for a in algorithm_order(stats, order)]
 
 
 def _check_threshold(threshold: Any) -> float:
@@ -457,10 +484,18 @@ def write_report(
     threshold: float = DEFAULT_SR_THRESHOLD,
     figures: bool = True,
     floor: float = DEFAULT_FLOOR,
+    bands: bool = False,
+    reference: Reference | None = None,
+    order: Sequence[str] | None = None,
 ) -> list[Path]:
-    """Write ``report.md``, one CSV per table and one PNG per section into ``out_dir``."""
+    """Write ``report.md``, one CSV per table and one PNG per section into ``out_dir``.
+
+    ``bands``: the figures show the median and the interquartile band instead of the mean;
+    ``reference``: published values to show beside; ``order``: algorithm names in the
+    order their columns come first.
+    """
     records = require_runs(records)
-    sections = build_sections(records, threshold)
+    sections = build_sections(records, threshold, reference=reference, order=order)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     written = []
@@ -477,7 +512,9 @@ def write_report(
             md.append(f"CSV: [{p.name}]({p.name})")
             md.append("")
         if figures:
-            p = plot_convergence(sec.panels, out / f"{sec.slug}.png", floor=floor, title=sec.title)
+            p = plot_convergence(
+                sec.panels, out / f"{sec.slug}.png", floor=floor, title=sec.title, bands=bands
+            )
             written.append(p)
             md += [f"![convergence: {sec.title}]({p.name})", ""]
     p = out / "report.md"

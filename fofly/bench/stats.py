@@ -3,13 +3,15 @@
 * Records are grouped into *experiments* (one problem with its make kwargs, population and
   iteration budget) and, within each, by algorithm (registry name + hyper-parameters).
 * Best / Mean / Worst / Std are over the runs' final best fitness ``best_f``; Std is the
-  sample standard deviation (``ddof=1``, MATLAB's ``std``, which the paper's code used;
-  0 for a single run).
+  population standard deviation (``ddof=0``), the paper's: three of its Table 3 rows are
+  impossible with ``ddof=1`` given their own Best / Worst / Mean.  ``std_sample`` is the
+  sample one (``ddof=1``; 0 for a single run).
 * SR (eq. 26) is the percentage of runs with ``best_f - f* <= threshold`` (``f*`` = the
   problem's optimum, 0 for every built-in problem).  The paper uses 1e-9 for IK and
   reports no SR for the functions; fofly uses the same 1e-9 everywhere by default.
 * The mean curve averages the runs' best-so-far curves; a curve that ends early (an
-  algorithm that stopped before ``max_iter``) is extended with its last value.
+  algorithm that stopped before ``max_iter``) is extended with its last value.  ``curves``
+  holds them all (runs x iterations), for median and quartile bands.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ __all__ = [
     "Stats",
     "group_records",
     "mean_curve",
+    "stack_curves",
     "succeeded",
     "summarize",
 ]
@@ -60,6 +63,8 @@ class Stats:
     threshold: float
     best_run: RunRecord
     mean_curve: np.ndarray
+    curves: np.ndarray  # (runs, iterations + 1), short curves held at their end
+    std_sample: float = 0.0
 
     def value(self, stat: str) -> float:
         """``"Best"``, ``"Mean"``, ``"Worst"``, ``"Std"`` or ``"SR"`` (percent)."""
@@ -95,11 +100,15 @@ def succeeded(r: RunRecord, threshold: float) -> bool:
     return r.best_f - (r.optimum or 0.0) <= threshold
 
 
+def stack_curves(runs: Sequence[RunRecord]) -> np.ndarray:
+    """The runs' best-so-far curves as one (runs, n) array (short curves held at their end)."""
+    n = max(len(r.curve) for r in runs)
+    return np.stack([np.pad(r.curve, (0, n - len(r.curve)), mode="edge") for r in runs])
+
+
 def mean_curve(runs: Sequence[RunRecord]) -> np.ndarray:
     """Mean best-so-far per iteration over ``runs`` (short curves held at their end)."""
-    n = max(len(r.curve) for r in runs)
-    C = np.stack([np.pad(r.curve, (0, n - len(r.curve)), mode="edge") for r in runs])
-    return C.mean(axis=0)
+    return stack_curves(runs).mean(axis=0)
 
 
 def summarize(runs: Sequence[RunRecord], threshold: float = DEFAULT_SR_THRESHOLD) -> Stats:
@@ -112,6 +121,7 @@ def summarize(runs: Sequence[RunRecord], threshold: float = DEFAULT_SR_THRESHOLD
         raise ValueError("summarize() takes the runs of one algorithm in one experiment")
     f = np.array([r.best_f for r in runs], dtype=np.float64)
     k = int(np.argmin(f))
+    curves = stack_curves(runs)
     return Stats(
         algorithm=algos.pop(),
         experiment=exps.pop(),
@@ -119,9 +129,11 @@ def summarize(runs: Sequence[RunRecord], threshold: float = DEFAULT_SR_THRESHOLD
         best=float(f.min()),
         mean=float(f.mean()),
         worst=float(f.max()),
-        std=float(f.std(ddof=1)) if len(f) > 1 else 0.0,
+        std=float(f.std(ddof=0)),
         sr=100.0 * sum(succeeded(r, threshold) for r in runs) / len(runs),
         threshold=float(threshold),
         best_run=runs[k],
-        mean_curve=mean_curve(runs),
+        mean_curve=curves.mean(axis=0),
+        curves=curves,
+        std_sample=float(f.std(ddof=1)) if len(f) > 1 else 0.0,
     )

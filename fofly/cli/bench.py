@@ -14,6 +14,7 @@ def _grid(args: argparse.Namespace):
 
     common = {"runs": args.runs, "seed": args.seed, "max_iter": args.max_iter}
     common |= {"pop_size": args.pop_size, "batch": args.batch}
+    defaults = {"runs": 50, "max_iter": 1000}
     if args.preset and args.problems:
         raise UsageError("give either --preset or --problems, not both")
     if args.preset:
@@ -25,6 +26,7 @@ def _grid(args: argparse.Namespace):
         raise UsageError("give a --preset or a list of --problems")
     if not args.algorithms:
         raise UsageError("give --algorithms for --problems (e.g. --algorithms hmfoa scipy-de)")
+    common |= {k: v for k, v in defaults.items() if common[k] is None}
     return bench.build_grid(args.algorithms, args.problems, dim=args.dim, **common)
 
 
@@ -36,6 +38,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from fofly import bench
 
     grid = _grid(args)
+    for note in grid.notes:
+        print(f"note: {note}", file=sys.stderr)
     path = args.results or _default_results(args)
     if args.scheduler is not None:
         executor = "dask"
@@ -54,32 +58,52 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(summary, file=sys.stderr)
     if args.report:
-        return report([path], args.report, args.sr_threshold, figures=True, floor=None)
+        return report(
+            [path],
+            args.report,
+            args.sr_threshold,
+            figures=True,
+            floor=None,
+            bands=args.bands,
+            order=grid.order,
+        )
     return 0
 
 
-def add_parser(sub) -> None:
-    from fofly.bench.grid import PRESETS, preset_names
+def _presets_text() -> str:
+    from fofly import bench
 
-    presets = "; ".join(f"{k}: {v[2]}" for k, v in PRESETS.items()) + "; paper: all three"
+    out = []
+    for name in bench.preset_names():
+        try:
+            out.append(f"{name}: {bench.get_preset(name).description}")
+        except Exception as exc:  # a broken preset plugin is listed, not fatal
+            out.append(f"{name}: [broken: {exc}]")
+    return "; ".join(out) or "none registered"
+
+
+def add_parser(sub) -> None:
+    from fofly.bench import preset_names
+
     p = sub.add_parser(
         "bench",
         help="run algorithms x problems x seeds into a results file",
         description=(
             "Run a grid of algorithms x problems x seeds; every finished run is appended to "
             "the results file, and a rerun skips the runs already there. Run k of a cell "
-            f"uses seed SEED + k. Presets: {presets}. scipy-de is in every preset."
+            f"uses seed SEED + k. Presets (registered through the fofly.presets entry points): "
+            f"{_presets_text()}."
         ),
     )
     p.add_argument(
-        "--preset", action="append", choices=preset_names(), help="a paper preset (repeatable)"
+        "--preset", action="append", choices=preset_names(), help="a preset (repeatable)"
     )
     p.add_argument(
         "-a",
         "--algorithms",
         nargs="+",
         metavar="NAME[:k=v,...]",
-        help="registry names with optional hyper-parameters (default for presets: all seven)",
+        help="registry names with optional hyper-parameters (default for presets: the preset's)",
     )
     p.add_argument(
         "-p",
@@ -88,14 +112,18 @@ def add_parser(sub) -> None:
         metavar="NAME[:k=v,...]",
         help="problem ids with optional make kwargs, e.g. Sphere Rastrigin:dim=10 YuMiIK",
     )
-    p.add_argument("--runs", type=positive_int, default=50, help="runs (seeds) per cell (50)")
+    p.add_argument(
+        "--runs", type=positive_int, default=None, help="runs (seeds) per cell (preset's, or 50)"
+    )
     p.add_argument("--seed", type=nonneg_int, default=0, help="seed of run 0 (0)")
-    p.add_argument("--max-iter", type=positive_int, default=1000, help="iterations (1000)")
+    p.add_argument(
+        "--max-iter", type=positive_int, default=None, help="iterations (preset's, or 1000)"
+    )
     p.add_argument(
         "--pop-size",
         type=positive_int,
         default=None,
-        help="population (the paper's: 60 for functions, 100 for IK)",
+        help="population (default: the preset's, else each algorithm's default_pop_size)",
     )
     p.add_argument(
         "--dim", type=positive_int, default=30, help="D of the --problems functions (30)"
@@ -113,5 +141,6 @@ def add_parser(sub) -> None:
     ex.add_argument("--scheduler", metavar="ADDRESS", help="a Dask scheduler, e.g. tcp://host:8786")
     p.add_argument("--report", metavar="DIR", help="write the report of the results file to DIR")
     p.add_argument("--sr-threshold", type=threshold, default=1e-9, help="SR accuracy for --report")
+    p.add_argument("--bands", action="store_true", help="--report figures: median + quartile bands")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=_cmd_bench)

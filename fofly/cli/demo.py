@@ -30,7 +30,9 @@ def add_parser(sub) -> None:
         ),
     )
     p.add_argument("--seeds", type=positive_int, default=5, help="runs per algorithm (5)")
-    p.add_argument("--max-iter", type=positive_int, default=1000, help="iterations (1000)")
+    p.add_argument(
+        "--max-iter", type=positive_int, default=None, help="iterations (the paper's 1000)"
+    )
     p.add_argument("-o", "--results", help="keep the results file here (default: temporary)")
     p.add_argument("--workers", type=positive_int, help="local worker processes")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")

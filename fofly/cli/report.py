@@ -7,9 +7,32 @@ import sys
 
 from .args import floor, threshold
 
+REFERENCES = ("paper", "none")
 
-def report(paths, out_dir, threshold, *, figures, floor, reproduction=None, fig_dir=None) -> int:
+
+def _reference(name: str):
+    if name == "none":
+        return None
+    from fofly.paper.reference import PaperReference
+
+    return PaperReference()
+
+
+def report(
+    paths,
+    out_dir,
+    threshold,
+    *,
+    figures,
+    floor,
+    reproduction=None,
+    fig_dir=None,
+    bands=False,
+    order=None,
+    reference="paper",
+) -> int:
     from fofly import bench
+    from fofly.bench.presets import default_order
     from fofly.bench.report import write_report
 
     records = []
@@ -17,13 +40,25 @@ def report(paths, out_dir, threshold, *, figures, floor, reproduction=None, fig_
         records += bench.read_results(p)
     records = list({r.key: r for r in reversed(records)}.values())[::-1]
     kw = {} if floor is None else {"floor": floor}
+    order = list(dict.fromkeys([*(order or []), *default_order()]))
     if out_dir is not None:
-        written = write_report(records, out_dir, threshold=threshold, figures=figures, **kw)
+        written = write_report(
+            records,
+            out_dir,
+            threshold=threshold,
+            figures=figures,
+            bands=bands,
+            reference=_reference(reference),
+            order=order,
+            **kw,
+        )
         print(f"wrote {written[0]} and {len(written) - 1} more file(s)", file=sys.stderr)
     if reproduction is not None:
         from fofly.paper.reproduction import write_reproduction
 
-        written = write_reproduction(records, reproduction, fig_dir, threshold=threshold, **kw)
+        written = write_reproduction(
+            records, reproduction, fig_dir, threshold=threshold, bands=bands, **kw
+        )
         print(f"wrote {written[0]} and {len(written) - 1} figure(s)", file=sys.stderr)
     return 0
 
@@ -40,6 +75,8 @@ def _cmd_report(args: argparse.Namespace) -> int:
         floor=args.plot_floor,
         reproduction=args.reproduction,
         fig_dir=args.figures_dir,
+        bands=args.bands,
+        reference=args.reference,
     )
 
 
@@ -48,8 +85,9 @@ def add_parser(sub) -> None:
         "report",
         help="tables and convergence figures from results files",
         description=(
-            "Tables in the layout of the paper's Tables 3-6 (Markdown + CSV, the paper's value "
-            "beside each measured one) and convergence figures (PNG) from results files."
+            "Tables (Markdown + CSV, a reference's published value beside each measured one) "
+            "and convergence figures (PNG) from results files. Columns come in the order the "
+            "registered presets list the algorithms, then by display name."
         ),
     )
     p.add_argument("results", nargs="+", help="results file(s) written by fofly bench")
@@ -61,6 +99,17 @@ def add_parser(sub) -> None:
         help="a run succeeds when f - f* <= this (1e-9, the paper's, also for the functions)",
     )
     p.add_argument("--no-figures", action="store_true", help="tables only")
+    p.add_argument(
+        "--bands",
+        action="store_true",
+        help="figures: the median and the interquartile band instead of the mean",
+    )
+    p.add_argument(
+        "--reference",
+        choices=REFERENCES,
+        default="paper",
+        help="published values shown beside (paper: Shi et al. 2020, Tables 3-6; none)",
+    )
     p.add_argument(
         "--plot-floor",
         type=floor,

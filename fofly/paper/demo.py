@@ -1,9 +1,9 @@
 """The paper's headline experiment at a glance (``fofly demo``, the README's main job).
 
 HMFOA and scipy's DE on the inverse kinematics of the built-in YuMi left arm at the paper's
-target pose (eq. 25), with the paper's budget (population 100, 1000 iterations) and a few
-seeds, printed as Tables 4, 5 and 6 beside the paper's numbers.  The full 50-run
-reproduction is ``fofly bench --preset paper``.
+target pose (eq. 25), with the paper's IK settings (``SETTINGS["ik"]``: population 100,
+1000 iterations) and a few seeds, printed as Tables 4, 5 and 6 beside the paper's numbers.
+The full 50-run reproduction is ``fofly bench --preset paper``.
 """
 
 from __future__ import annotations
@@ -16,10 +16,15 @@ from pathlib import Path
 from typing import TextIO
 
 from ..bench.execute import run_grid
-from ..bench.grid import build_grid
-from ..bench.report import build_sections
+from ..bench.grid import preset_grid
+from ..bench.report import build_sections, fmt
 from ..bench.results import read_results
 from ..bench.stats import DEFAULT_SR_THRESHOLD
+from . import TABLE4
+from .checks import ik_floor
+from .presets import ORDER
+from .presets import TABLE4 as TABLE4_PRESET
+from .reference import PaperReference
 
 __all__ = ["DEMO_ALGORITHMS", "FULL_COMMAND", "run_demo"]
 
@@ -27,10 +32,20 @@ DEMO_ALGORITHMS = ("hmfoa", "scipy-de")
 FULL_COMMAND = "fofly bench --preset paper --report report/"
 
 
+def floor_line() -> str:
+    """Why HMFOA's best is about 1.4e-10 here and 4.8e-16 in the paper, in one line."""
+    floor, _ = ik_floor()
+    return (
+        f"HMFOA's best cannot go below {floor:.3g} here (the paper: "
+        f"{TABLE4['HMFOA']['Best']:.2g}): eq. 25's target is printed to 10 decimals, so its "
+        f"rotation is orthonormal only to ~1e-10 and no pose scores under that L1 floor."
+    )
+
+
 def run_demo(
     *,
     seeds: int = 5,
-    max_iter: int = 1000,
+    max_iter: int | None = None,
     algorithms: Sequence[str] = DEMO_ALGORITHMS,
     results: str | os.PathLike[str] | None = None,
     workers: int | None = None,
@@ -39,14 +54,16 @@ def run_demo(
 ) -> Path | None:
     """Run the demo and print its tables; returns the results path if one was given."""
     out = sys.stdout if out is None else out
-    grid = build_grid(list(algorithms), ["YuMiIK"], runs=seeds, max_iter=max_iter)
+    grid = preset_grid(TABLE4_PRESET, algorithms=list(algorithms), runs=seeds, max_iter=max_iter)
     with tempfile.TemporaryDirectory(prefix="fofly-demo-") as tmp:
         path = Path(results) if results is not None else Path(tmp) / "demo.jsonl"
         summary = run_grid(grid, path, workers=workers, quiet=quiet)
         records = read_results(path)
         keys = {c.key(s) for c in grid.cells for s in c.seeds}
         records = [r for r in records if r.key in keys]
-        (section,) = build_sections(records, DEFAULT_SR_THRESHOLD)
+        (section,) = build_sections(
+            records, DEFAULT_SR_THRESHOLD, reference=PaperReference(), order=ORDER
+        )
     print(
         "HMFOA paper (Shi et al. 2020), Section 4.3: inverse kinematics of the YuMi left arm "
         "at the target pose of eq. 25",
@@ -58,5 +75,8 @@ def run_demo(
     )
     for t in section.tables:
         print(t.markdown(), file=out)
+    best = min((r.best_f for r in records if r.algorithm == "hmfoa"), default=None)
+    if best is not None:
+        print(f"HMFOA's best here: {fmt(best)}. {floor_line()}\n", file=out)
     print(f"Full reproduction (Tables 3-6, Figures 5-6, 50 runs): {FULL_COMMAND}", file=out)
     return None if results is None else Path(results)

@@ -2,8 +2,10 @@
 
 Generated from results files by ``fofly report RESULTS --reproduction REPRODUCTION.md``
 (the figures go to ``docs/figures`` beside it unless ``--figures-dir`` says otherwise).
-Everything in it is computed from the records, so the document is regenerated, never
-edited by hand.  Its verdicts compare measured and published **means**:
+The text is the template ``reproduction.md.in`` (package data, :class:`string.Template`);
+this module computes the numbers it holds (:func:`compute_numbers`, structured, tested on
+their own) and the tables, and renders the two.  Verdicts compare measured and published
+values:
 
 * ``✓``: within a factor of 10 of the paper's value;
 * ``≈0``: both at most 1e-12 (numerically zero, however many orders apart);
@@ -13,27 +15,65 @@ edited by hand.  Its verdicts compare measured and published **means**:
 from __future__ import annotations
 
 import os
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from importlib import resources
 from pathlib import Path
+from string import Template
 from typing import Any
 
-from .. import paper
-from ..bench.grid import ALGORITHMS, AlgorithmSpec, display_name
+from tabulate import tabulate
+
+from ..bench.grid import AlgorithmSpec, parse_spec
 from ..bench.plots import DEFAULT_FLOOR, plot_convergence
 from ..bench.report import Section, build_sections, fmt, require_runs
 from ..bench.results import RunRecord
-from ..bench.stats import DEFAULT_SR_THRESHOLD, Stats
+from ..bench.stats import DEFAULT_SR_THRESHOLD, Experiment, Stats, group_records
 from ..envs.functions import FUNCTIONS
+from . import (
+    CORRECTIONS,
+    IK_SUCCESS_THRESHOLD,
+    REGISTRY_NAMES,
+    SETTINGS,
+    TABLE3,
+    TABLE4,
+    TABLE5,
+    checks,
+)
+from .presets import HMFOA_VECTOR, ORDER
+from .reference import PaperReference, is_paper_ik, paper_key
 
-__all__ = ["FACTOR", "TINY", "verdict", "write_reproduction"]
+__all__ = [
+    "COMMANDS",
+    "FACTOR",
+    "TINY",
+    "compute_numbers",
+    "render_reproduction",
+    "verdict",
+    "write_reproduction",
+]
 
 #: Both values at most this: "numerically zero" (``≈0``).
 TINY = 1e-12
 #: Within this factor: reproduces (``✓``).
 FACTOR = 10.0
+#: How the document is regenerated.
+COMMANDS = (
+    "fofly bench --preset paper -o results/paper.jsonl   # Tables 3, 4 + shifted, ≈ 7500 runs",
+    "fofly report results/paper.jsonl --reproduction REPRODUCTION.md",
+)
 
-_PAPER_ALGOS = ALGORITHMS[:6]
-_FKEYS = {spec.key: name for name, spec in FUNCTIONS.items()}
+_HMFOA = AlgorithmSpec("hmfoa")
+_HMFOA_V = AlgorithmSpec(*parse_spec(HMFOA_VECTOR))
+_PAPER_ALGOS = [AlgorithmSpec(a) for a in REGISTRY_NAMES]
+_FNAME = {spec.key: name for name, spec in FUNCTIONS.items()}
+_B, _IK = SETTINGS["benchmarks"], SETTINGS["ik"]
+_PAPER_IK_N = 50  # Table 4's runs
+
+
+def _template() -> Template:
+    text = resources.files(__package__).joinpath("reproduction.md.in").read_text("utf-8")
+    return Template(text)
 
 
 def verdict(measured: float, published: float | None) -> tuple[str, str]:
@@ -46,398 +86,574 @@ def verdict(measured: float, published: float | None) -> tuple[str, str]:
         return "✗", f"{fmt(measured)} vs {fmt(published)}"
     r = measured / published
     mark = "✓" if 1 / FACTOR <= r <= FACTOR else "✗"
-    return mark, f"×{r:.2g}" if 0.01 <= abs(r) < 1000 else f"×{r:.0e}"
+    return mark, _ratio(r)
 
 
-def _direction(measured: float, published: float) -> str:
-    return "lower" if measured < published else "higher"
+def _ratio(r: float) -> str:
+    return f"×{r:.2g}" if 0.01 <= abs(r) < 1000 else f"×{r:.0e}"
 
 
+def _md(rows: list[list[str]], header: list[str]) -> str:
+    return tabulate(rows, header, tablefmt="github", disable_numparse=True)
+
+
+@dataclass
 class _Results:
-    """Look-ups into the report's sections by problem and algorithm."""
+    """Look-ups into the report's sections by kind, paper key and algorithm."""
 
-    def __init__(self, sections: list[Section], records: list[RunRecord]) -> None:
-        self.sections = sections
-        self.paper_settings = (30, 60, 1000)
-        self.finals: dict[tuple[str, str], list[float]] = {}
-        for r in records:
-            dim = r.problem["kwargs"].get("dim")
-            plain = set(r.problem["kwargs"]) == {"dim"} and not r.hyper
-            if plain and (dim, r.pop_size, r.max_iter) == self.paper_settings:
-                name = r.problem["id"].split("/", 1)[-1].removesuffix("-v0")
-                self.finals.setdefault((name, r.algorithm), []).append(r.best_f)
+    sections: list[Section]
+    finals: dict[tuple[Experiment, AlgorithmSpec], list[float]]
 
-    def hits(self, fkey: str, algo: str) -> tuple[int, int, float | None]:
-        """(runs ending at <= TINY, runs, median of the others) on the plain function."""
-        f = sorted(self.finals.get((_FKEYS[fkey], algo), []))
-        rest = [v for v in f if v > TINY]
-        return len(f) - len(rest), len(f), rest[len(rest) // 2] if rest else None
+    def _paper_fn(self, exp: Experiment) -> bool:
+        return exp.pop_size == _B["pop_size"] and exp.problem.kwargs == {"dim": _B["dim"]}
 
-    def _find(
-        self, title: str, name: str, algo: str, hyper: dict[str, Any] | None = None
-    ) -> Stats | None:
+    def _find(self, kind: str, fkey: str) -> Experiment | None:
+        """The experiment on ``fkey`` (plain or shifted) at the paper's D and population,
+        at the largest budget run (the paper's 1000 iterations in a full reproduction)."""
+        found = []
         for sec in self.sections:
-            if sec.title != title:
+            if sec.kind != kind:
                 continue
-            for exp, stats in sec.stats.items():
-                dim = exp.problem.kwargs.get("dim")
-                if (dim, exp.pop_size, exp.max_iter) != self.paper_settings:
+            for exp in sec.stats:
+                if not self._paper_fn(exp):
                     continue
-                if exp.problem.name == name and set(exp.problem.kwargs) == {"dim"}:
-                    return stats.get(AlgorithmSpec(algo, hyper or {}))
-        return None
+                key = paper_key(exp) if kind == "function" else None
+                if key == fkey or (kind == "shifted" and exp.problem.meta.family == _FNAME[fkey]):
+                    found.append(exp)
+        return max(found, key=lambda e: e.max_iter, default=None)
 
-    def plain(self, fkey: str, algo: str, hyper: dict[str, Any] | None = None) -> Stats | None:
-        return self._find("Benchmark functions", _FKEYS[fkey], algo, hyper)
+    def _ik(self) -> Experiment | None:
+        found = [
+            exp
+            for sec in self.sections
+            for exp in sec.stats
+            if is_paper_ik(exp) and exp.pop_size == _IK["pop_size"]
+        ]
+        return max(found, key=lambda e: e.max_iter, default=None)
 
-    def shifted(self, fkey: str, algo: str) -> Stats | None:
-        return self._find("Shifted functions", f"Shifted{_FKEYS[fkey]}", algo)
-
-    def ik(self, algo: str) -> Stats | None:
+    def _stats(self, exp: Experiment | None, algo: AlgorithmSpec) -> Stats | None:
+        if exp is None:
+            return None
         for sec in self.sections:
-            for exp, stats in sec.stats.items():
-                if (exp.problem.name, exp.pop_size, exp.max_iter) == ("YuMiIK", 100, 1000) and (
-                    not exp.problem.kwargs
-                ):
-                    return stats.get(AlgorithmSpec(algo))
+            if exp in sec.stats:
+                return sec.stats[exp].get(algo)
         return None
 
+    def plain(self, fkey: str, algo: AlgorithmSpec) -> Stats | None:
+        return self._stats(self._find("function", fkey), algo)
 
-def _verdict_table(res: _Results) -> tuple[list[str], dict[str, list[str]]]:
-    header = ["", *[display_name(a) for a in _PAPER_ALGOS]]
-    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    bad: dict[str, list[str]] = {}
-    for fkey in paper.TABLE3:
-        cells = [f"{fkey} {_FKEYS[fkey]}"]
+    def shifted(self, fkey: str, algo: AlgorithmSpec) -> Stats | None:
+        return self._stats(self._find("shifted", fkey), algo)
+
+    def shifted_exp(self, fkey: str) -> Experiment | None:
+        return self._find("shifted", fkey)
+
+    def ik(self, algo: AlgorithmSpec) -> Stats | None:
+        return self._stats(self._ik(), algo)
+
+    def values(self, exp: Experiment | None, algo: AlgorithmSpec) -> list[float]:
+        return [] if exp is None else self.finals.get((exp, algo), [])
+
+    def plain_values(self, fkey: str, algo: AlgorithmSpec) -> list[float]:
+        return self.values(self._find("function", fkey), algo)
+
+    def ik_values(self, algo: AlgorithmSpec) -> list[float]:
+        return self.values(self._ik(), algo)
+
+
+def _results(records: list[RunRecord], threshold: float) -> _Results:
+    sections = build_sections(records, threshold, reference=PaperReference(), order=ORDER)
+    finals = {
+        (exp, algo): [r.best_f for r in runs]
+        for exp, algos in group_records(records).items()
+        for algo, runs in algos.items()
+    }
+    return _Results(sections, finals)
+
+
+# -- the numbers ------------------------------------------------------------------------------
+def _glance(res: _Results) -> dict[str, Any]:
+    cells: dict[str, dict[str, dict[str, Any]]] = {}
+    for fkey in TABLE3:
         for a in _PAPER_ALGOS:
             s = res.plain(fkey, a)
             if s is None:
-                cells.append("—")
                 continue
-            published = paper.TABLE3[fkey][display_name(a)]["Mean"]
+            published = TABLE3[fkey][REGISTRY_NAMES[a.name]]["Mean"]
             mark, detail = verdict(s.mean, published)
-            cells.append(f"{mark} {detail}")
-            if mark == "✗":
-                where = f"{fkey} ({detail}, {_direction(s.mean, published)})"
-                bad.setdefault(a, []).append(where)
-        lines.append("| " + " | ".join(cells) + " |")
-    cells = ["IK (Table 4)"]
+            cells.setdefault(fkey, {})[a.name] = {
+                "mark": mark,
+                "detail": detail,
+                "measured": s.mean,
+                "paper": published,
+            }
     for a in _PAPER_ALGOS:
         s = res.ik(a)
         if s is None:
-            cells.append("—")
             continue
-        published = paper.TABLE4[display_name(a)]["Mean"]
+        published = TABLE4[REGISTRY_NAMES[a.name]]["Mean"]
         mark, detail = verdict(s.mean, published)
-        cells.append(f"{mark} {detail}")
-        if mark == "✗":
-            bad.setdefault(a, []).append(f"IK ({detail}, {_direction(s.mean, published)})")
-    lines.append("| " + " | ".join(cells) + " |")
-    return lines, bad
+        cells.setdefault("ik", {})[a.name] = {
+            "mark": mark,
+            "detail": detail,
+            "measured": s.mean,
+            "paper": published,
+        }
+        p = _fisher(s, TABLE4[REGISTRY_NAMES[a.name]]["SR_percent"])
+        cells.setdefault("ik_sr", {})[a.name] = {
+            "mark": "✓" if p >= 0.05 else "✗",
+            "detail": f"{s.sr:.0f}% vs {TABLE4[REGISTRY_NAMES[a.name]]['SR_percent']}%",
+            "measured": s.sr,
+            "paper": float(TABLE4[REGISTRY_NAMES[a.name]]["SR_percent"]),
+            "fisher_p": p,
+        }
+    return cells
 
 
-def _origin_table(res: _Results) -> list[str]:
-    algos = list(ALGORITHMS)
-    header = ["Mean: plain → shifted", *[display_name(a) for a in algos]]
-    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    for fkey in paper.TABLE3:
-        cells = [f"{fkey} {_FKEYS[fkey]}"]
-        for a in algos:
-            p, s = res.plain(fkey, a), res.shifted(fkey, a)
-            cells.append("—" if p is None or s is None else f"{fmt(p.mean)} → {fmt(s.mean)}")
-        lines.append("| " + " | ".join(cells) + " |")
-    return lines
+def _fisher(s: Stats, paper_sr: float) -> float:
+    from scipy.stats import fisher_exact
+
+    k = round(s.sr * s.n / 100.0)
+    kp = round(paper_sr * _PAPER_IK_N / 100.0)
+    return float(fisher_exact([[k, s.n - k], [kp, _PAPER_IK_N - kp]]).pvalue)
 
 
-def _worse_when_shifted(res: _Results, algo: str) -> list[str]:
-    out = []
-    for fkey in paper.TABLE3:
-        p, s = res.plain(fkey, algo), res.shifted(fkey, algo)
-        if p is not None and s is not None and s.mean > 1e-8 and s.mean > FACTOR * p.mean:
-            out.append(fkey)
-    return out
-
-
-def _count(marks: Iterable[str]) -> dict[str, int]:
-    out = {"✓": 0, "≈0": 0, "✗": 0}
-    for m in marks:
-        if m in out:
-            out[m] += 1
-    return out
-
-
-_RAND3_SCALAR = (
-    "fofly bench --preset paper -a hmfoa:rand3=scalar -o results/hmfoa-rand3-scalar.jsonl"
-)
-
-
-def _has_rand3_scalar(records: list[RunRecord]) -> bool:
-    return any(r.algorithm == "hmfoa" and r.hyper == {"rand3": "scalar"} for r in records)
-
-
-def _variant_commands(records: list[RunRecord]) -> list[str]:
-    return [_RAND3_SCALAR] if _has_rand3_scalar(records) else []
-
-
-def _results_files(records: list[RunRecord]) -> list[str]:
-    files = ["results/paper.jsonl"]
-    return [*files, "results/hmfoa-rand3-scalar.jsonl"] if _has_rand3_scalar(records) else files
-
-
-def _rand3_account(res: _Results) -> list[str]:
-    """HMFOA's two readings of rand3 (spec §7 [INTERP]), when both were run."""
-    scalar = {"rand3": "scalar"}
-    pairs = {
-        k: (v, s)
-        for k in paper.TABLE3
-        if (v := res.plain(k, "hmfoa")) is not None
-        and (s := res.plain(k, "hmfoa", scalar)) is not None
+def _reading(values: list[float]) -> dict[str, Any]:
+    if not values:
+        return {"n": 0, "mean": None, "near_zero": 0, "zeros": 0}
+    return {
+        "n": len(values),
+        "mean": sum(values) / len(values),
+        "near_zero": sum(v <= TINY for v in values),
+        "zeros": sum(v == 0.0 for v in values),
     }
-    if not pairs:
-        return []
-    rows = ", ".join(
-        f"{k} {fmt(v.mean)} → {fmt(s.mean)} (paper {fmt(paper.TABLE3[k]['HMFOA']['Mean'])})"
-        for k, (v, s) in pairs.items()
-    )
-    ik_v, ik_s = res.ik("hmfoa"), None
-    for sec in res.sections:
-        for exp, stats in sec.stats.items():
-            if (exp.problem.name, exp.pop_size, exp.max_iter) == ("YuMiIK", 100, 1000):
-                ik_s = stats.get(AlgorithmSpec("hmfoa", scalar)) or ik_s
-    ik = ""
-    if ik_v is not None and ik_s is not None:
-        ik = (
-            f" On the IK problem: mean {fmt(ik_v.mean)} → {fmt(ik_s.mean)}, SR {ik_v.sr:.0f}% → "
-            f"{ik_s.sr:.0f}% (paper {fmt(paper.TABLE4['HMFOA']['Mean'])}, "
-            f"{paper.TABLE4['HMFOA']['SR_percent']}%)."
-        )
-    return [
-        "**HMFOA's rand3: a D-vector or a scalar (spec §7 [INTERP]).** The paper lists rand3 "
-        'with the scalar branch draws rand1, rand2, rand4 as "random variables on [0, 1]"; '
-        'the spec reads it as a D-vector (fofly\'s default, `rand3="vector"`) and expects the '
-        "two to behave alike. They do not. Mean, vector → scalar (`HMFOA[rand3=scalar]`): "
-        f"{rows}.{ik} The scalar reading contracts the whole best point by one factor, "
-        "keeping its direction, and reproduces the paper's f7 and f8 rows; the default stays "
-        "the spec's until the original code settles it.",
-        "",
-    ]
 
 
-def _account(res: _Results, bad: dict[str, list[str]], threshold: float) -> list[str]:
-    out: list[str] = []
-    marks = [
-        verdict(s.mean, paper.TABLE3[k][display_name(a)]["Mean"])[0]
-        for k in paper.TABLE3
-        for a in _PAPER_ALGOS
-        if (s := res.plain(k, a)) is not None
-    ]
-    c = _count(marks)
-    if marks:
-        out.append(
-            f"**Table 3.** Of the {len(marks)} published means measured here, {c['✓']} are "
-            f"within a factor of {FACTOR:g}, {c['≈0']} are numerically zero on both sides "
-            f"and {c['✗']} differ by more (the IK row of Table 4 is listed too; lower is "
-            "better):"
-        )
-        out.append("")
+def _ik_reading(res: _Results, algo: AlgorithmSpec, threshold: float) -> dict[str, Any]:
+    s = res.ik(algo)
+    if s is None:
+        return {"n": 0}
+    value, count = checks.recurring_value(res.ik_values(algo), threshold)
+    paper_row = TABLE4["HMFOA"]
+    return {
+        "n": s.n,
+        "sr": s.sr,
+        "mean": s.mean,
+        "best": s.best,
+        "ratio": s.mean / paper_row["Mean"],
+        "fisher_p": _fisher(s, paper_row["SR_percent"]),
+        "local_min": value,
+        "local_min_runs": count,
+    }
+
+
+def _diagonal(res: _Results) -> dict[str, dict[str, Any]]:
+    out = {}
+    for fkey in TABLE3:
+        exp = res.shifted_exp(fkey)
+        if exp is None:
+            continue
+        vals, vvals = res.values(exp, _HMFOA), res.values(exp, _HMFOA_V)
+        if not vals:
+            continue
+        best = checks.diagonal_best(exp.problem.make())
+        tol = 1e-9 * max(1.0, abs(best))
+        out[fkey] = {
+            "diagonal_best": best,
+            "n": len(vals),
+            "hits": sum(abs(v - best) <= tol for v in vals),
+            "mean": sum(vals) / len(vals),
+            "vector_n": len(vvals),
+            "vector_hits": sum(abs(v - best) <= tol for v in vvals),
+            "vector_mean": sum(vvals) / len(vvals) if vvals else None,
+        }
+    return out
+
+
+def _worse_when_shifted(res: _Results) -> dict[str, tuple[int, int]]:
+    out = {}
+    for a in [*(AlgorithmSpec(n) for n in ORDER), _HMFOA_V]:
+        pairs = [(res.plain(k, a), res.shifted(k, a)) for k in TABLE3]
+        pairs = [(p, s) for p, s in pairs if p is not None and s is not None]
+        if pairs:
+            worse = sum(s.mean > 1e-8 and s.mean > FACTOR * p.mean for p, s in pairs)
+            out[a.label] = (worse, len(pairs))
+    return out
+
+
+def _recon(res: _Results) -> dict[str, tuple[int, int]]:
+    out = {}
+    for name in ("ae-lgms-foa", "ifoa", "sfoa"):
+        marks = [
+            verdict(s.mean, TABLE3[k][REGISTRY_NAMES[name]]["Mean"])[0]
+            for k in TABLE3
+            if (s := res.plain(k, AlgorithmSpec(name))) is not None
+        ]
+        if marks:
+            out[name] = (sum(m in ("✓", "≈0") for m in marks), len(marks))
+    return out
+
+
+def compute_numbers(
+    records: Iterable[RunRecord], threshold: float = DEFAULT_SR_THRESHOLD
+) -> dict[str, Any]:
+    """Every number the document states, structured (plain Python values)."""
+    records = require_runs(records)
+    return _numbers(records, _results(records, threshold), threshold)
+
+
+def _numbers(records: list[RunRecord], res: _Results, threshold: float) -> dict[str, Any]:
+    import fofly
+
+    ik_problem = fofly.make("YuMiIK")
+    floor, polar = checks.ik_floor()
+    glance = _glance(res)
+    marks = [c["mark"] for k, row in glance.items() if k in TABLE3 for c in row.values()]
+    fix = CORRECTIONS["table6"]["FOA"]["oy"]
+    foa_ik = res.ik(AlgorithmSpec("foa"))
+    scores = checks.table5_scores(ik_problem)
+    seeds = sorted({r.seed for r in records})
+    return {
+        "n_runs": len(records),
+        "seeds": [seeds[0], seeds[-1]],
+        "threshold": threshold,
+        "glance": glance,
+        "table3_counts": {
+            "means": len(marks),
+            "match": marks.count("✓"),
+            "zero": marks.count("≈0"),
+            "miss": marks.count("✗"),
+        },
+        "readings": {
+            fkey: {
+                "default": _reading(res.plain_values(fkey, _HMFOA)),
+                "vector": _reading(res.plain_values(fkey, _HMFOA_V)),
+            }
+            for fkey in TABLE3
+        },
+        "ik": {
+            "default": _ik_reading(res, _HMFOA, threshold),
+            "vector": _ik_reading(res, _HMFOA_V, threshold),
+        },
+        "diagonal": _diagonal(res),
+        "worse_when_shifted": _worse_when_shifted(res),
+        "recon": _recon(res),
+        "sfoa_twin": [
+            k
+            for k in TABLE3
+            if (f := res.plain_values(k, AlgorithmSpec("foa")))
+            and f == res.plain_values(k, AlgorithmSpec("sfoa"))
+        ],
+        "ik_floor_l1": floor,
+        "ik_floor_polar": polar,
+        "table5_scores": scores,
+        "table5_match": [a for a, v in scores.items() if abs(v / TABLE4[a]["Best"] - 1) <= 0.01],
+        "table5_above": [a for a, v in scores.items() if v > 1.01 * TABLE4[a]["Worst"]],
+        "std_inconsistent": {
+            d: [f"{c.algorithm} {c.function}" for c in checks.inconsistent_rows(d)] for d in (0, 1)
+        },
+        "std_check": [c.__dict__ for c in checks.inconsistent_rows(0)],
+        "foa_theta2": TABLE5["FOA"][1],
+        "foa_best_theta2": None if foa_ik is None else foa_ik.best_run.best_x[1],
+        "oy": {
+            "printed": fix["printed"],
+            "corrected": fix["corrected"],
+            "fk": checks.table6_from_fk(ik_problem, "FOA")["oy"],
+        },
+    }
+
+
+# -- rendering -------------------------------------------------------------------------------
+def _pct(v: float | None) -> str:
+    return "—" if v is None else f"{v:.0f}%"
+
+
+def _p(v: float | None) -> str:
+    return "—" if v is None else f"{v:.2g}"
+
+
+def _list(items: Sequence[str]) -> str:
+    return ", ".join(items) if items else "none"
+
+
+def _glance_table(glance: dict[str, Any]) -> str:
+    header = ["", *[REGISTRY_NAMES[a.name] for a in _PAPER_ALGOS]]
+    rows = []
+    labels = {k: f"{k} {_FNAME[k]}" for k in TABLE3} | {"ik": "IK mean", "ik_sr": "IK SR"}
+    for key, label in labels.items():
+        row = glance.get(key, {})
+        cells = [label]
         for a in _PAPER_ALGOS:
-            if a in bad:
-                out.append(f"* {display_name(a)}: {', '.join(bad[a])}")
-        out.append("")
-    h = {k: s for k in paper.TABLE3 if (s := res.plain(k, "hmfoa")) is not None}
-    if len(h) == len(paper.TABLE3):
-        zeros = [k for k, s in h.items() if s.worst == 0.0]
-        out.append(
-            "**HMFOA's zeros are an origin artefact (spec §7, §10.1).** HMFOA ends at an exact "
-            f"0 in every run on {', '.join(zeros) or 'no function'}; its f7 mean is "
-            f"{fmt(h['f7'].mean)} (the float64 value of Ackley at 0 is 4.4e-16; the paper prints "
-            "8.9e-16). Its `Pb_g ∘ rand3` move multiplies the best point by U(0, 1), a "
-            "contraction towards the origin, which is exactly where seven of the eight "
-            "Table 2 functions have their optimum; repeated contractions underflow to 0."
+            c = row.get(a.name)
+            cells.append("—" if c is None else f"{c['mark']} {c['detail']}")
+        rows.append(cells)
+    return _md(rows, header)
+
+
+def _misses(glance: dict[str, Any]) -> str:
+    lines = []
+    for a in _PAPER_ALGOS:
+        bad = []
+        for key in (*TABLE3, "ik"):
+            c = glance.get(key, {}).get(a.name)
+            if c is not None and c["mark"] == "✗":
+                side = "lower" if c["measured"] < c["paper"] else "higher"
+                bad.append(f"{'IK' if key == 'ik' else key} ({c['detail']}, {side})")
+        if bad:
+            lines.append(f"* {REGISTRY_NAMES[a.name]}: {', '.join(bad)}")
+    return "\n".join(lines) or "* none"
+
+
+def _readings_table(readings: dict[str, Any], ik: dict[str, Any]) -> str:
+    def cell(r: dict[str, Any]) -> str:
+        if not r.get("n"):
+            return "—"
+        return f"{fmt(r['mean'])} ({r['near_zero']} of {r['n']} ≤ {TINY:g})"
+
+    rows = []
+    for k in TABLE3:
+        paper = fmt(TABLE3[k]["HMFOA"]["Mean"])
+        rows.append(
+            [f"{k} {_FNAME[k]}", cell(readings[k]["default"]), cell(readings[k]["vector"]), paper]
         )
-        stalls = []
-        for k in paper.TABLE3:
-            hit, n, median = res.hits(k, "hmfoa")
-            if n and hit < n and k != "f2":
-                stalls.append(f"{k} {hit} of {n} (median of the others {fmt(median)})")
-        if stalls:
-            out[-1] += (
-                " Where the contraction does not get there, HMFOA stalls; runs that end at "
-                f"≤ {TINY:g}: {', '.join(stalls)}."
-            )
-        out.append("")
-    out += _rand3_account(res)
-    worse = {a: _worse_when_shifted(res, a) for a in ALGORITHMS}
-    pairs = {
-        a: sum(res.plain(k, a) is not None and res.shifted(k, a) is not None for k in paper.TABLE3)
-        for a in ALGORITHMS
-    }
-    if any(pairs.values()):
-        parts = [f"{display_name(a)} {len(worse[a])} of {n}" for a, n in pairs.items() if n]
-        out.append(
-            "**Moving the optimum off the origin** (`Shifted<Name>`, o_j ~ U(0.2 L_j, 0.2 U_j), "
-            "the same o for every algorithm) makes the mean more than 10× worse (and above "
-            f"1e-8) on: {'; '.join(parts)} functions. The table below gives every mean, plain "
-            "→ shifted."
-        )
-        out.append("")
-        out += _origin_table(res)
-        out.append("")
-    s2 = res.plain("f2", "hmfoa")
-    if s2 is not None:
-        ok = verdict(s2.mean, 0.0)[0] != "✗"
-        out.append(
-            "**Rosenbrock (f2, spec §10.2).** The paper reports HMFOA f2 = 0 in all 50 runs; "
-            f"measured: Best {fmt(s2.best)}, Mean {fmt(s2.mean)}, Worst {fmt(s2.worst)} — "
-            + (
-                "this reproduces."
-                if ok
-                else "this does not reproduce. f2's optimum is at (1, …, 1), not at the origin, "
-                "and f2(0) = 29 (D = 30): HMFOA's contraction finds the origin's valley, not "
-                "the optimum."
-            )
-        )
-        out.append("")
-    recon = []
-    for a in ("ae-lgms-foa", "ifoa", "sfoa"):
-        ms = [
-            verdict(s.mean, paper.TABLE3[k][display_name(a)]["Mean"])[0]
-            for k in paper.TABLE3
-            if (s := res.plain(k, a)) is not None
+
+    def ik_cell(r: dict[str, Any]) -> str:
+        return "—" if not r.get("n") else f"{fmt(r['mean'])}, SR {r['sr']:.0f}%"
+
+    paper_ik = f"{fmt(TABLE4['HMFOA']['Mean'])}, SR {TABLE4['HMFOA']['SR_percent']}%"
+    rows.append(["IK", ik_cell(ik["default"]), ik_cell(ik["vector"]), paper_ik])
+    header = ["", "scalar / scalar (default)", f"vector / vector (`{HMFOA_VECTOR}`)", "paper"]
+    return _md(rows, header)
+
+
+def _diagonal_table(diag: dict[str, Any]) -> tuple[str, str]:
+    if not diag:
+        return "no shifted runs of HMFOA in these results.", ""
+    rows = [
+        [
+            f"{k} {_FNAME[k]} shifted",
+            fmt(d["diagonal_best"]),
+            f"{d['hits']} of {d['n']} (mean {fmt(d['mean'])})",
+            "—"
+            if not d["vector_n"]
+            else f"{d['vector_hits']} of {d['vector_n']} (mean {fmt(d['vector_mean'])})",
         ]
-        if ms:
-            cc = _count(ms)
-            recon.append(f"{display_name(a)} {cc['✓'] + cc['≈0']} of {len(ms)}")
-    same = [
-        k
-        for k in paper.TABLE3
-        if (f := res.plain(k, "foa")) is not None
-        and (q := res.plain(k, "sfoa")) is not None
-        and f.n == q.n
-        and _same_runs(f, q)
+        for k, d in diag.items()
     ]
-    if recon:
-        twin = (
-            f" With the [0, 10] zone SFOA only differs from FOA once an axis coordinate "
-            f"crosses 0: on {', '.join(same)} it repeats FOA's numbers run for run."
-            if same
-            else ""
-        )
-        out.append(
-            "**The [RECON] algorithms (spec §4-§6).** AE-LGMS-FOA, IFOA and SFOA are "
-            "reconstructions: their original papers were not available, so their rules are "
-            "best guesses from the names, the parameter lists and the paper's numbers. Table 3 "
-            f"means matched (✓ or ≈0): {'; '.join(recon)}. The spec expects AE-LGMS-FOA to "
-            "match within about 3×; IFOA and SFOA at their default step (h = 1) to drift "
-            "like FOA, i.e. slower than the paper's IFOA and SFOA rows imply (those need "
-            "about 2× and 3.5× FOA's drift, §10.5), so their misses are expected." + twin
-        )
-        out.append("")
-    ik = {a: res.ik(a) for a in ALGORITHMS}
-    if ik.get("hmfoa") is not None:
-        hs: Stats = ik["hmfoa"]
-        published = fmt(paper.TABLE4["HMFOA"]["Mean"])
-        line = (
-            f"**IK (Table 4).** HMFOA: mean {fmt(hs.mean)} (paper {published}), "
-            f"SR {hs.sr:.0f}% at {threshold:g} (paper 94%)."
-        )
-        rest = [
-            f"{display_name(a)} {fmt(s.mean)} ({fmt(paper.TABLE4[display_name(a)]['Mean'])}), "
-            f"SR {s.sr:.0f}%"
-            for a in _PAPER_ALGOS[:5]
-            if (s := ik[a]) is not None
-        ]
-        if rest:
-            line += " The others, mean (paper's) and SR: " + "; ".join(rest) + "."
-        de = ik.get("scipy-de")
-        if de is not None:
-            line += f" scipy-DE: mean {fmt(de.mean)}, SR {de.sr:.0f}%."
-        out.append(line)
-        out.append("")
-    if any(v is not None for v in ik.values()):
-        out += _paper_ik_consistency()
-    foa = ik.get("foa")
-    theta2 = paper.TABLE5["FOA"][1]
-    if foa is not None:
-        out.append(
-            "**The paper's own inconsistencies (spec §10.3-§10.4).** Table 3 prints IFOA's f1 "
-            "Std equal to FOA's (1.432076e-6) and IFOA's f1 Worst equal to FOA's f1 Best "
-            f"(1.411770e-4): copy errors, kept as printed. Table 5's FOA solution has θ2 = "
-            f"{theta2:.4g} rad, which FOA with clipped S = 1/Dist > 0 cannot produce; "
-            f"this FOA's best IK run has θ2 = {foa.best_run.best_x[1]:.4g} rad."
-        )
-        out.append("")
-    return out
-
-
-def _paper_ik_consistency() -> list[str]:
-    """The paper's Table 5 solutions scored at its printed target, and the target's floor."""
-    import numpy as np
-
-    from .. import make
-
-    problem = make("YuMiIK")
-    R = np.array(paper.IK_TARGET)[:3, :3]
-    U, _, Vt = np.linalg.svd(R)
-    floor = float(np.abs(R - U @ Vt).sum())
-    rows = ["| | " + " | ".join(paper.ALGORITHMS) + " |", "|" + " --- |" * 7]
-    f5 = [float(problem.evaluate(np.array(paper.TABLE5[a]))) for a in paper.ALGORITHMS]
-    rows.append("| f of the Table 5 solution | " + " | ".join(fmt(v) for v in f5) + " |")
-    rows.append(
-        "| Table 4 Best | "
-        + " | ".join(fmt(paper.TABLE4[a]["Best"]) for a in paper.ALGORITHMS)
-        + " |"
+    hits = sum(d["hits"] for d in diag.values())
+    n = sum(d["n"] for d in diag.values())
+    summary = (
+        f"{hits} of {n} runs of the paper's reading on the {len(diag)} shifted functions end "
+        "at the diagonal's best value (to 1e-9), the vector reading's far fewer:"
+        if n
+        else ""
     )
-    rows.append(
-        "| Table 4 Worst | "
-        + " | ".join(fmt(paper.TABLE4[a]["Worst"]) for a in paper.ALGORITHMS)
-        + " |"
-    )
-    pairs = list(zip(paper.ALGORITHMS, f5, strict=True))
-    above = [a for a, v in pairs if v > 1.01 * paper.TABLE4[a]["Worst"]]
-    best = [a for a, v in pairs if abs(v / paper.TABLE4[a]["Best"] - 1) <= 0.01]
-    verdict_text = (
-        f"Table 5 is titled the solution of each algorithm's best fitness; it matches "
-        f"Table 4's Best within 1 % for {', '.join(best) or 'none'}, while for "
-        f"{', '.join(above) or 'none'} it even lies above Table 4's Worst."
-    )
-    return [
-        "**The paper's IK numbers, checked against each other.** Eq. 25 is printed to 10 "
-        "decimals, so its rotation is orthonormal only to about 1e-10: the L1 distance "
-        f"from R* to the nearest rotation is {floor:.3g}, a floor under any reachable "
-        "fitness at the printed target (this code's best runs end near it). The paper's "
-        "HMFOA Best of 4.8e-16 must have used the unrounded target; SR's 1e-9 leaves a "
-        "margin of less than 10× above the floor. Scored here at the printed target, the "
-        "paper's Table 5 solutions give:",
+    header = [
         "",
-        *rows,
-        "",
-        verdict_text,
-        "",
+        "best value on the diagonal",
+        "runs ending there: scalar / scalar",
+        "vector / vector",
     ]
+    return summary, _md(rows, header)
 
 
-def _same_runs(a: Stats, b: Stats) -> bool:
-    """Whether two algorithms' statistics come from run-for-run identical final values."""
-    return (a.best, a.mean, a.worst, a.std) == (b.best, b.mean, b.worst, b.std)
+def _origin_table(res: _Results) -> str:
+    algos = [AlgorithmSpec(n) for n in ORDER] + [_HMFOA_V]
+    algos = [a for a in algos if any(res.plain(k, a) or res.shifted(k, a) for k in TABLE3)]
+    rows = []
+    for k in TABLE3:
+        cells = [f"{k} {_FNAME[k]}"]
+        for a in algos:
+            p, s = res.plain(k, a), res.shifted(k, a)
+            cells.append(f"{fmt(p and p.mean)} → {fmt(s and s.mean)}")
+        rows.append(cells)
+    return _md(rows, ["Mean: plain → shifted", *[a.label for a in algos]])
 
 
-def _timing(records: list[RunRecord]) -> list[str]:
-    groups: dict[str, dict[str, float]] = {}
+def _timing(records: list[RunRecord]) -> str:
+    from ..bench.meta import problem_meta
+
+    groups: dict[str, dict[AlgorithmSpec, float]] = {}
     for r in records:
-        name = r.problem["id"].split("/", 1)[-1].removesuffix("-v0")
-        kind = "IK" if "IK" in name else ("shifted" if name.startswith("Shifted") else "functions")
-        groups.setdefault(kind, {}).setdefault(r.algorithm, 0.0)
-        groups[kind][r.algorithm] += r.wall_s
-    algos = [a for a in ALGORITHMS if any(a in g for g in groups.values())]
-    algos += sorted({a for g in groups.values() for a in g} - set(algos))
-    header = ["compute time (s)", *[display_name(a) for a in algos], "total"]
-    lines = ["| " + " | ".join(header) + " |", "|" + " --- |" * len(header)]
-    for kind, g in groups.items():
+        kind = problem_meta(r.problem["id"], r.problem["kwargs"]).kind
+        a = AlgorithmSpec(r.algorithm, r.hyper)
+        g = groups.setdefault(kind, {})
+        g[a] = g.get(a, 0.0) + r.wall_s
+    from ..bench.report import algorithm_order
+
+    algos = algorithm_order({a for g in groups.values() for a in g}, ORDER)
+    rows = []
+    for kind, g in sorted(groups.items()):
         cells = [kind, *[f"{g[a]:.1f}" if a in g else "—" for a in algos]]
-        cells.append(f"{sum(g.values()):.1f}")
-        lines.append("| " + " | ".join(cells) + " |")
-    return lines
+        rows.append([*cells, f"{sum(g.values()):.1f}"])
+    return _md(rows, ["compute time (s)", *[a.label for a in algos], "total"])
+
+
+def _sections_md(
+    sections: list[Section],
+    path: Path,
+    figs: Path,
+    *,
+    floor: float,
+    bands: bool,
+    figures: bool,
+) -> tuple[str, list[Path]]:
+    md: list[str] = []
+    written: list[Path] = []
+    for sec in sections:
+        md += [f"## {sec.title}", ""]
+        md += [t.markdown() for t in sec.tables]
+        if not figures:
+            continue
+        number = "6" if sec.kind == "ik" else "5"
+        caption = f"Figure {number} layout: {sec.title}"
+        fig = plot_convergence(
+            sec.panels, figs / f"{sec.slug}.png", floor=floor, title=caption, bands=bands
+        )
+        written.append(fig)
+        rel = os.path.relpath(fig, path.parent).replace(os.sep, "/")
+        what = "median (band: interquartile range)" if bands else "mean"
+        md += [
+            f"![{caption}]({rel})",
+            "",
+            f"*{caption}: the {what} best-so-far fitness over the runs against the iteration "
+            "(0 = after initialisation), log scale, one line per algorithm.*",
+            "",
+        ]
+    return "\n".join(md).rstrip(), written
+
+
+def _context(n: dict[str, Any], res: _Results, records: list[RunRecord]) -> dict[str, str]:
+    ik, ikv = n["ik"]["default"], n["ik"]["vector"]
+    f2, f2v = n["readings"]["f2"]["default"], n["readings"]["f2"]["vector"]
+    s2 = res.plain("f2", _HMFOA)
+    summary, diag_table = _diagonal_table(n["diagonal"])
+    worse = n["worse_when_shifted"]
+    others = []
+    for a in _PAPER_ALGOS[:-1]:
+        s = res.ik(a)
+        if s is not None:
+            paper = fmt(TABLE4[REGISTRY_NAMES[a.name]]["Mean"])
+            others.append(f"{REGISTRY_NAMES[a.name]} {fmt(s.mean)} ({paper}), SR {s.sr:.0f}%")
+    de = res.ik(AlgorithmSpec("scipy-de"))
+    std0, std1 = n["std_inconsistent"][0], n["std_inconsistent"][1]
+    std1_only = [r for r in std1 if r not in std0]
+    rows = []
+    for c in n["std_check"]:
+        t3 = TABLE3[c["function"]][c["algorithm"]]
+        rows.append(
+            f"Table 3's {c['algorithm']} {c['function']} row is internally inconsistent: its Std "
+            f"{fmt(c['std'])} is below the least ({fmt(c['least'])}) that 50 values with its own "
+            f"Best {fmt(t3['Best'])}, Worst {fmt(t3['Worst'])} and Mean {fmt(t3['Mean'])} can "
+            "have."
+        )
+    twin = n["sfoa_twin"]
+    return {
+        "hmfoa_vector": HMFOA_VECTOR,
+        "n_runs": str(n["n_runs"]),
+        "commands": "\n".join(COMMANDS),
+        "seed_range": f"{n['seeds'][0]}-{n['seeds'][1]}",
+        "threshold": f"{n['threshold']:g}",
+        "factor": f"{FACTOR:g}",
+        "tiny": f"{TINY:g}",
+        "std_evidence": (
+            f"unattainable from their own Best/Worst/Mean: with ddof = 0 {_list(std0)}; "
+            f"with ddof = 1 also {_list(std1_only)}"
+        ),
+        "glance_table": _glance_table(n["glance"]),
+        "ik_sr": _pct(ik.get("sr")),
+        "paper_ik_sr": f"{TABLE4['HMFOA']['SR_percent']}%",
+        "ik_fisher_p": _p(ik.get("fisher_p")),
+        "ik_ratio": _p(ik.get("ratio")),
+        "ik_lm_runs": str(ik.get("local_min_runs", 0)),
+        "ik_n": str(ik.get("n", 0)),
+        "ik_lm": fmt(ik.get("local_min")),
+        "ikv_sr": _pct(ikv.get("sr")),
+        "ikv_fisher_p": _p(ikv.get("fisher_p")),
+        "ikv_ratio": _p(ikv.get("ratio")),
+        "ikv_lm_runs": str(ikv.get("local_min_runs", 0)),
+        "ikv_n": str(ikv.get("n", 0)),
+        "ikv_lm": fmt(ikv.get("local_min")),
+        "ik_mean": fmt(ik.get("mean")),
+        "paper_ik_mean": fmt(TABLE4["HMFOA"]["Mean"]),
+        "ik_others": "; ".join(others) or "not measured",
+        "de_ik_mean": fmt(None if de is None else de.mean),
+        "de_ik_sr": _pct(None if de is None else de.sr),
+        "n_means": str(n["table3_counts"]["means"]),
+        "n_match": str(n["table3_counts"]["match"]),
+        "n_zero": str(n["table3_counts"]["zero"]),
+        "n_miss": str(n["table3_counts"]["miss"]),
+        "misses": _misses(n["glance"]),
+        "readings_table": _readings_table(n["readings"], n["ik"]),
+        "diagonal_summary": summary,
+        "diagonal_table": diag_table,
+        "worse_when_shifted": "; ".join(f"{a} {w} of {m}" for a, (w, m) in worse.items())
+        or "— (no shifted runs)",
+        "origin_table": _origin_table(res),
+        "f2_best": fmt(None if s2 is None else s2.best),
+        "f2_mean": fmt(f2["mean"]),
+        "f2_worst": fmt(None if s2 is None else s2.worst),
+        "f2_zeros": f"{f2['zeros']} of {f2['n']}",
+        "f2_verdict": "not measured"
+        if not f2["n"]
+        else ("this reproduces" if f2["zeros"] == f2["n"] else "this does not reproduce"),
+        "f2_vector_mean": fmt(f2v["mean"]),
+        "f2_vector_zeros": f"{f2v['zeros']} of {f2v['n']}",
+        "recon": "; ".join(f"{REGISTRY_NAMES[a]} {k} of {m}" for a, (k, m) in n["recon"].items())
+        or "not measured",
+        "sfoa_twin": (
+            " With the [0, 10] zone SFOA only differs from FOA once an axis coordinate crosses 0: "
+            f"on {', '.join(twin)} it repeats FOA's numbers run for run."
+            if twin
+            else ""
+        ),
+        "ik_floor": f"{n['ik_floor_l1']:.3g}",
+        "ik_polar": f"{n['ik_floor_polar']:.3g}",
+        "ik_best": fmt(ik.get("best")),
+        "paper_ik_best": f"{TABLE4['HMFOA']['Best']:.2g}",
+        "ik_margin": f"{IK_SUCCESS_THRESHOLD / n['ik_floor_l1']:.2g}",
+        "table5_scores": _md(
+            [
+                ["f of the Table 5 solution", *[fmt(v) for v in n["table5_scores"].values()]],
+                ["Table 4 Best", *[fmt(TABLE4[a]["Best"]) for a in n["table5_scores"]]],
+                ["Table 4 Worst", *[fmt(TABLE4[a]["Worst"]) for a in n["table5_scores"]]],
+            ],
+            ["", *n["table5_scores"]],
+        ),
+        "table5_match": _list(n["table5_match"]),
+        "table5_above": _list(n["table5_above"]),
+        "std_rows": " ".join(rows),
+        "foa_theta2": f"{n['foa_theta2']:.4g}",
+        "foa_best_theta2": "—" if n["foa_best_theta2"] is None else f"{n['foa_best_theta2']:.4g}",
+        "oy_printed": n["oy"]["printed"],
+        "oy_corrected": f"{n['oy']['corrected']:.10g}",
+        "oy_fk": f"{n['oy']['fk']:.10g}",
+        "timing": _timing(records),
+    }
+
+
+def render_reproduction(
+    records: Iterable[RunRecord],
+    path: str | os.PathLike[str],
+    fig_dir: str | os.PathLike[str] | None = None,
+    *,
+    threshold: float = DEFAULT_SR_THRESHOLD,
+    floor: float = DEFAULT_FLOOR,
+    bands: bool = False,
+    figures: bool = True,
+) -> tuple[str, list[Path], dict[str, Any]]:
+    """(document text, figures written, the numbers) of the records' reproduction."""
+    records = require_runs(records)
+    path = Path(path)
+    figs = Path(fig_dir) if fig_dir is not None else path.parent / "docs" / "figures"
+    res = _results(records, threshold)
+    numbers = _numbers(records, res, threshold)
+    sections, written = _sections_md(
+        res.sections, path, figs, floor=floor, bands=bands, figures=figures
+    )
+    ctx = _context(numbers, res, records) | {"sections": sections}
+    text = _template().substitute(ctx)
+    return text.rstrip() + "\n", written, numbers
 
 
 def write_reproduction(
@@ -447,73 +663,13 @@ def write_reproduction(
     *,
     threshold: float = DEFAULT_SR_THRESHOLD,
     floor: float = DEFAULT_FLOOR,
+    bands: bool = False,
 ) -> list[Path]:
     """Write the reproduction document and its figures; returns [document, *figures]."""
-    records = require_runs(records)
     path = Path(path)
-    figs = Path(fig_dir) if fig_dir is not None else path.parent / "docs" / "figures"
-    sections = build_sections(records, threshold)
-    res = _Results(sections, records)
-    verdicts, bad = _verdict_table(res)
-    n = len(records)
-    md: list[Any] = [
-        "# Reproducing Shi et al. (2020) with fofly",
-        "",
-        "Shi et al., *Hybrid Mutation Fruit Fly Optimization Algorithm for Solving the Inverse "
-        "Kinematics of a Redundant Robot Manipulator*, Math. Probl. Eng. 2020: Tables 3-6 and "
-        "Figures 5-6 as measured by this code, the paper's values in parentheses, with "
-        "scipy's differential evolution (scipy-DE) added as a baseline and the benchmark "
-        "functions also shifted off the origin.",
-        "",
-        f"This file is generated ({n} runs) — do not edit it by hand:",
-        "",
-        "```bash",
-        "fofly bench --preset paper -o results/paper.jsonl        # Tables 3, 4 + shifted",
-        *_variant_commands(records),
-        f"fofly report {' '.join(_results_files(records))} --reproduction REPRODUCTION.md",
-        "```",
-        "",
-        "Every run's seed is recorded; run k of every cell uses seed k (0-49), so any row can "
-        "be rerun alone. Values are the final best fitness of each run; Std is the sample "
-        "standard deviation (MATLAB's `std`); SR is the share of runs with f − f* ≤ "
-        f"{threshold:g} (the paper's accuracy for IK, used here for the functions too).",
-        "",
-        "## At a glance: measured mean vs the paper's",
-        "",
-        "✓ within a factor of 10, ≈0 both at most 1e-12, ✗ otherwise (ratio measured/paper).",
-        "",
-        *verdicts,
-        "",
-    ]
-    written: list[Path] = []
-    for sec in sections:
-        md += [f"## {sec.title}", ""]
-        for t in sec.tables:
-            md.append(t.markdown())
-        number = "6" if any(e.problem.is_ik for e in sec.stats) else "5"
-        caption = f"Figure {number} layout: {sec.title}"
-        fig = plot_convergence(sec.panels, figs / f"{sec.slug}.png", floor=floor, title=caption)
-        written.append(fig)
-        rel = os.path.relpath(fig, path.parent).replace(os.sep, "/")
-        md += [
-            f"![{caption}]({rel})",
-            "",
-            f"*{caption}: log10 of the mean best-so-far fitness over the runs against the "
-            "iteration (0 = after initialisation), one line per algorithm.*",
-            "",
-        ]
-    md += ["## What reproduces and what does not", ""]
-    md += _account(res, bad, threshold)
-    md += [
-        "## Compute time",
-        "",
-        "Sum over runs of each batched call's wall time divided by its runs, as recorded in the "
-        "results (the elapsed time of a bench on N worker processes is about this total / N; "
-        "`benchmarks/bench_presets.py` measures it).",
-        "",
-        *_timing(records),
-        "",
-    ]
+    text, written, _ = render_reproduction(
+        records, path, fig_dir, threshold=threshold, floor=floor, bands=bands
+    )
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text("\n".join(md).rstrip() + "\n")
+    path.write_text(text)
     return [path, *written]

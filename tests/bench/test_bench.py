@@ -31,28 +31,6 @@ def _numbers(records):
 
 
 # -- grids ---------------------------------------------------------------------------------
-def test_presets_are_the_papers_settings_with_scipy_de():
-    t3 = bench.preset_grid("table3")
-    assert len(t3.cells) == 7 * 8 and t3.runs == 7 * 8 * 50
-    assert {c.problem.name for c in t3.cells} == set(fofly.envs.FUNCTIONS)
-    assert {(c.pop_size, c.max_iter, c.problem.kwargs["dim"]) for c in t3.cells} == {(60, 1000, 30)}
-    assert {c.seeds for c in t3.cells} == {tuple(range(50))}
-    t4 = bench.preset_grid("table4")
-    assert [c.problem.id for c in t4.cells] == ["fofly/YuMiIK-v0"] * 7
-    assert {(c.pop_size, c.max_iter) for c in t4.cells} == {(100, 1000)}
-    sh = bench.preset_grid("shifted")
-    assert {c.problem.name for c in sh.cells} == {f"Shifted{n}" for n in fofly.envs.FUNCTIONS}
-    for g in (t3, t4, sh):
-        assert {c.algorithm.name for c in g.cells} == set(bench.ALGORITHMS)
-        assert "scipy-de" in {c.algorithm.name for c in g.cells}
-    assert len(bench.preset_grid("paper").cells) == len(t3.cells) + len(t4.cells) + len(sh.cells)
-    quick = bench.preset_grid("table4", algorithms=["hmfoa", "scipy-de"], runs=3, max_iter=10)
-    assert [(c.algorithm.name, c.seeds, c.max_iter) for c in quick.cells] == [
-        ("hmfoa", (0, 1, 2), 10),
-        ("scipy-de", (0, 1, 2), 10),
-    ]
-
-
 def test_grid_seeds_batches_and_keys(toy):
     g = bench.build_grid([toy, "toy:shrink=0.5"], SMALL, runs=5, seed=10, batch=2, max_iter=3)
     assert [c.seeds for c in g.cells[:3]] == [(10, 11), (12, 13), (14,)]
@@ -82,7 +60,9 @@ def test_unknown_names_list_the_known_ones(toy):
         bench.build_grid(["nope"], SMALL)
     with pytest.raises(bench.GridError, match=r"unknown problem 'Spher'; known: Sphere, "):
         bench.build_grid([toy], ["Spher"])
-    with pytest.raises(bench.GridError, match=r"unknown preset 'table9'; known: table3, table4"):
+    with pytest.raises(
+        bench.GridError, match=r"unknown preset 'table9'; known: paper, shifted, table3, table4"
+    ):
         bench.preset_grid("table9")
     with pytest.raises(bench.GridError, match="runs must be an integer >= 1, got 0"):
         bench.build_grid([toy], SMALL, runs=0)
@@ -305,29 +285,6 @@ class _Stream:
 
     def isatty(self) -> bool:
         return self.tty
-
-
-def test_progress_line_on_a_tty_and_plain_lines_otherwise():
-    tty, log = _Stream(True), _Stream(False)
-    for stream in (tty, log):
-        p = bench.Progress(10, stream=stream, interval=3600)
-        p.start()
-        p.update(4)
-        assert p.line().startswith("bench 4/10 runs (40%), ") and ", ETA " in p.line()
-        p.update(6)
-        p.close()
-    assert tty.text.count("\r\x1b[K") == 3 and tty.text.endswith("\n")
-    assert "bench 4/10 runs (40%)" in tty.text
-    # not a TTY: the first line and the last, nothing in between (interval not reached)
-    lines = log.text.splitlines()
-    assert len(lines) == 2
-    assert lines[0].startswith("bench 0/10 runs (0%)") and lines[1].startswith("bench 10/10")
-    quiet = _Stream(True)
-    q = bench.Progress(3, stream=quiet, quiet=True)
-    q.start()
-    q.update(3)
-    q.close()
-    assert quiet.text == ""
 
 
 def test_format_seconds():

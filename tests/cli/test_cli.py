@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pytest
+from helpers.markdown import squash
 
 from fofly import bench
 from fofly.bench.report import fmt
@@ -29,12 +30,12 @@ def test_bench_then_report(toy, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "2 run(s) finished, 0 already in" in err
     assert len(bench.read_results(res)) == 2
-    md = (rep / "report.md").read_text()
+    md = squash((rep / "report.md").read_text())
     assert "| f1 | Best |" in md and "population 60, 5 iterations, 2 runs" in md
     assert main([*argv, "-o", str(res), "--in-process"]) == 0
     assert "2 of 2 runs already in" in capsys.readouterr().err
     assert main(["report", str(res), "-o", str(rep), "--no-figures", "--sr-threshold", "1e3"]) == 0
-    assert "|  | SR | 100% |" in (rep / "report.md").read_text()  # every f <= 1e3
+    assert "| | SR | 100% |" in squash((rep / "report.md").read_text())  # every f <= 1e3
 
 
 @pytest.mark.parametrize(
@@ -42,7 +43,7 @@ def test_bench_then_report(toy, tmp_path, capsys):
     [
         (["bench", "-a", "nope", "-p", "Sphere"], "unknown algorithm 'nope'; known: ae-lgms-foa"),
         (["bench", "-a", "hmfoa", "-p", "Sphre"], "unknown problem 'Sphre'; known: Sphere"),
-        (["bench", "--preset", "table9"], "invalid choice: 'table9' (choose from 'table3'"),
+        (["bench", "--preset", "table9"], "invalid choice: 'table9' (choose from 'paper'"),
         (["bench", "--preset", "table3", "-p", "Sphere"], "either --preset or --problems"),
         (["bench", "-p", "Sphere"], "give --algorithms"),
         (["bench"], "give a --preset or a list of --problems"),
@@ -84,7 +85,7 @@ def test_demo_prints_tables_4_to_6_beside_the_papers(capsys, tmp_path):
     res = tmp_path / "demo.jsonl"
     argv = ["demo", "--seeds", "2", "--max-iter", "20", "-q", "-o", str(res), "--workers", "1"]
     assert main(argv) == 0
-    out = capsys.readouterr().out
+    out = squash(capsys.readouterr().out)
     recs = bench.read_results(res)
     assert sorted((r.algorithm, r.seed) for r in recs) == [
         ("hmfoa", 0),
@@ -95,7 +96,7 @@ def test_demo_prints_tables_4_to_6_beside_the_papers(capsys, tmp_path):
     assert {(r.problem["id"], r.pop_size, r.max_iter) for r in recs} == {
         ("fofly/YuMiIK-v0", 100, 20)
     }
-    assert "|  | HMFOA | scipy-DE |" in out
+    assert "| | HMFOA | scipy-DE |" in out
     best = min(r.best_f for r in recs if r.algorithm == "hmfoa")
     assert f"| Best | {fmt(best)} (4.829e-16) |" in out
     assert "| SR (%) |" in out and "(94%)" in out
