@@ -30,11 +30,13 @@ __all__ = [
     "errors",
     "make",
     "minimize",
+    "plot",
+    "plotting",
     "robots",
     "testing",
 ]
 
-_LAZY_MODULES = {"robots", "testing", "bench"}
+_LAZY_MODULES = {"robots", "testing", "bench", "plotting"}
 
 
 def make(env_id: str, **kwargs: Any) -> Problem:
@@ -62,4 +64,8 @@ def __getattr__(name: str) -> Any:
         from .runner import minimize
 
         return minimize
+    if name == "plot":  # fofly.plot(res): a Figure of a result's convergence
+        from .plotting import plot
+
+        return plot
     raise AttributeError(f"module 'fofly' has no attribute {name!r}")

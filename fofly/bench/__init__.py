@@ -1,11 +1,11 @@
 """Benchmarks: grids of algorithms x problems x seeds, results files, reports and plots.
 
 >>> from fofly import bench
->>> grid = bench.build_grid(["hmfoa", "scipy-de"], ["Sphere", "Rastrigin"], runs=5, max_iter=100)
+>>> grid = bench.build_grid(["foa", "scipy-de"], ["Sphere", "Rastrigin"], runs=5, max_iter=100)
 >>> bench.run_grid(grid, "results.jsonl")                          # doctest: +SKIP
 >>> bench.write_report(bench.read_results("results.jsonl"), "report/")  # doctest: +SKIP
 
-The same from the shell: ``fofly bench -a hmfoa scipy-de -p Sphere Rastrigin`` and
+The same from the shell: ``fofly bench -a foa scipy-de -p Sphere Rastrigin`` and
 ``fofly report``.  Presets (``bench.preset_names()``) are registered by packages through
 the ``fofly.presets`` entry points (fofly's paper application registers the paper's).
 """

@@ -97,8 +97,7 @@ class Progress:
     def update(self, n: int) -> None:
         """``n`` more runs finished."""
         self._bar.update(n)
-        if self.done >= self.total:
-            self._bar.refresh()
 
     def close(self) -> None:
+        """Draw the final state and end the line."""
         self._bar.close()

@@ -62,7 +62,7 @@ MULTI_KINDS = ("function", "bbob", "shifted")
 SECTION_TITLES = {
     "function": "Benchmark functions",
     "bbob": "BBOB functions",
-    "shifted": "Shifted functions",
+    "shifted": "Benchmark functions, shifted",
 }
 #: Entries of a pose error ``T* - T``: the rotation's columns n, o, a and the position p.
 POSE_ENTRIES = ("nx", "ny", "nz", "ox", "oy", "oz", "ax", "ay", "az", "px", "py", "pz")
