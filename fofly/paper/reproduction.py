@@ -313,7 +313,11 @@ def _numbers(records: list[RunRecord], res: _Results, threshold: float) -> dict[
     foa_ik = res.ik(AlgorithmSpec("foa"))
     scores = checks.table5_scores(ik_problem)
     seeds = sorted({r.seed for r in records})
+    from .. import algorithms
+
+    defaults = algorithms.get("hmfoa").defaults
     return {
+        "hmfoa_readings": {k: defaults.get(k, "vector") for k in ("rand3", "rand5")},
         "n_runs": len(records),
         "seeds": [seeds[0], seeds[-1]],
         "threshold": threshold,
@@ -442,11 +446,11 @@ def _diagonal_table(diag: dict[str, Any]) -> tuple[str, str]:
     ]
     hits = sum(d["hits"] for d in diag.values())
     n = sum(d["n"] for d in diag.values())
+    vhits = sum(d["vector_hits"] for d in diag.values())
+    vn = sum(d["vector_n"] for d in diag.values())
     summary = (
-        f"{hits} of {n} runs of the paper's reading on the {len(diag)} shifted functions end "
-        "at the diagonal's best value (to 1e-9), the vector reading's far fewer:"
-        if n
-        else ""
+        f"{hits} of {n} runs of the paper's reading on the {len(diag)} shifted function(s) end "
+        f"at the diagonal's best value (to 1e-9), {vhits} of {vn} under the vector reading:"
     )
     header = [
         "",
@@ -550,6 +554,7 @@ def _context(n: dict[str, Any], res: _Results, records: list[RunRecord]) -> dict
     twin = n["sfoa_twin"]
     return {
         "hmfoa_vector": HMFOA_VECTOR,
+        "hmfoa_defaults": ", ".join(f"{k} = {v}" for k, v in n["hmfoa_readings"].items()),
         "n_runs": str(n["n_runs"]),
         "commands": "\n".join(COMMANDS),
         "seed_range": f"{n['seeds'][0]}-{n['seeds'][1]}",
@@ -564,6 +569,9 @@ def _context(n: dict[str, Any], res: _Results, records: list[RunRecord]) -> dict
         "ik_sr": _pct(ik.get("sr")),
         "paper_ik_sr": f"{TABLE4['HMFOA']['SR_percent']}%",
         "ik_fisher_p": _p(ik.get("fisher_p")),
+        "ik_sr_verdict": "not measured"
+        if not ik.get("n")
+        else ("reproduces" if ik["fisher_p"] >= 0.05 else "does not reproduce"),
         "ik_ratio": _p(ik.get("ratio")),
         "ik_lm_runs": str(ik.get("local_min_runs", 0)),
         "ik_n": str(ik.get("n", 0)),
@@ -607,8 +615,8 @@ def _context(n: dict[str, Any], res: _Results, records: list[RunRecord]) -> dict
             if twin
             else ""
         ),
-        "ik_floor": f"{n['ik_floor_l1']:.3g}",
-        "ik_polar": f"{n['ik_floor_polar']:.3g}",
+        "ik_floor": f"{n['ik_floor_l1']:.2e}",
+        "ik_polar": f"{n['ik_floor_polar']:.2e}",
         "ik_best": fmt(ik.get("best")),
         "paper_ik_best": f"{TABLE4['HMFOA']['Best']:.2g}",
         "ik_margin": f"{IK_SUCCESS_THRESHOLD / n['ik_floor_l1']:.2g}",
