@@ -32,13 +32,13 @@ DEMO_ALGORITHMS = ("hmfoa", "scipy-de")
 FULL_COMMAND = "fofly bench --preset paper --report report/"
 
 
-def floor_line() -> str:
+def floor_line(best: float) -> str:
     """Why HMFOA's best is about 1.4e-10 here and 4.8e-16 in the paper, in one line."""
     floor, _ = ik_floor()
     return (
-        f"HMFOA's best cannot go below {floor:.3g} here (the paper: "
-        f"{TABLE4['HMFOA']['Best']:.2g}): eq. 25's target is printed to 10 decimals, so its "
-        f"rotation is orthonormal only to ~1e-10 and no pose scores under that L1 floor."
+        f"HMFOA's best here: {fmt(best)}, not the paper's {TABLE4['HMFOA']['Best']:.2g}: eq. 25 "
+        f"is printed to 10 decimals, so its rotation is orthonormal only to ~1e-10 and no pose "
+        f"scores below {floor:.2e} against it (the L1 floor of eq. 24)."
     )
 
 
@@ -77,6 +77,6 @@ def run_demo(
         print(t.markdown(), file=out)
     best = min((r.best_f for r in records if r.algorithm == "hmfoa"), default=None)
     if best is not None:
-        print(f"HMFOA's best here: {fmt(best)}. {floor_line()}\n", file=out)
+        print(f"{floor_line(best)}\n", file=out)
     print(f"Full reproduction (Tables 3-6, Figures 5-6, 50 runs): {FULL_COMMAND}", file=out)
     return None if results is None else Path(results)

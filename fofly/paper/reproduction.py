@@ -59,7 +59,7 @@ TINY = 1e-12
 FACTOR = 10.0
 #: How the document is regenerated.
 COMMANDS = (
-    "fofly bench --preset paper -o results/paper.jsonl   # Tables 3, 4 + shifted, ≈ 7500 runs",
+    "fofly bench --preset paper -o results/paper.jsonl   # Tables 3, 4 + shifted",
     "fofly report results/paper.jsonl --reproduction REPRODUCTION.md",
 )
 
