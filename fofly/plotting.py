@@ -111,6 +111,14 @@ def evaluations_axis(nfev: Any, n_points: int) -> np.ndarray:
     return np.linspace(total / n_points, total, n_points)
 
 
+def _get(res: Any, key: str, default: Any = None) -> Any:
+    """``res.key`` (an OptimizeResult is a dict with attribute access), else ``default``."""
+    value = getattr(res, key, None)
+    if value is None and isinstance(res, dict):
+        value = res.get(key)
+    return default if value is None else value
+
+
 def plot_result(
     res: Any,
     *,
@@ -123,27 +131,35 @@ def plot_result(
 ) -> Any:
     """A :class:`~matplotlib.figure.Figure` of a result's best-so-far against evaluations.
 
-    ``res``: what :func:`fofly.minimize` returns (``history``: ``(n,)`` or ``(runs, n)``,
-    ``nfev``; ``problem`` for the optimum).  With several runs: the median and the
-    interquartile band (``bands=False``: the mean).  The optimum (given, or
-    ``res.problem.optimum``) is drawn as a dashed line, at the floor when it is 0.
+    ``res``: what :func:`fofly.minimize` returns (``history``: ``(n,)`` or ``(runs, n)``;
+    the x axis from ``history_nfev`` when the result has it, else spread evenly up to
+    ``nfev``, see :func:`evaluations_axis`).  With several runs: the median and the
+    interquartile band (``bands=False``: the mean).  The optimum (given, else
+    ``res.optimum``, else ``res.problem.optimum``) is drawn as a dashed line, at the floor
+    when it is 0.
     ``ax``: draw on these axes (of an existing figure) instead of a new figure.
     """
-    history = getattr(res, "history", None)
+    history = _get(res, "history")
     if history is None:
         raise TypeError(f"expected a result with a history of best-so-far values, got {res!r}")
     C = np.atleast_2d(np.asarray(history, dtype=np.float64))
     floor = auto_floor(C) if floor is None else _check_floor(floor)
     if optimum is None:
-        optimum = getattr(getattr(res, "problem", None), "optimum", None)
-    x = evaluations_axis(getattr(res, "nfev", C.shape[1]), C.shape[1])
+        optimum = _get(res, "optimum")
+    if optimum is None:
+        optimum = getattr(_get(res, "problem"), "optimum", None)
+    told = _get(res, "history_nfev")
+    if told is not None:  # evaluations told at each point, per run: their median
+        x = np.median(np.atleast_2d(np.asarray(told, dtype=np.float64)), axis=0)
+    else:
+        x = evaluations_axis(_get(res, "nfev", C.shape[1]), C.shape[1])
     if ax is None:
         fig, axes = new_figure()
         ax = axes[0, 0]
     else:
         fig = ax.figure
     if label is None:
-        algo = getattr(res, "algorithm", None)
+        algo = _get(res, "algorithm")
         label = getattr(algo, "display_name", None) or getattr(algo, "name", None) or "run"
     draw_convergence(ax, x, C, label=label, color="C0", bands=bands, floor=floor)
     if optimum is not None:
