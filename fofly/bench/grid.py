@@ -309,16 +309,27 @@ def build_grid(
 
 
 def _installed(spec: str) -> str | None:
-    """``None`` if the algorithm of ``spec`` can be loaded, else why not."""
+    """``None`` if the algorithm of ``spec`` can be loaded and built, else why not.
+
+    Built once on a 2-D unit box, so that an adapter whose library is imported only when
+    it is built (a missing optional dependency) is found out here too.
+    """
     from .. import algorithms
+    from ..errors import MissingDependencyError
 
     name = parse_spec(spec)[0].lower()
     if name not in algorithms.available():
         return "not installed"
     try:
-        algorithms.get(name)
-    except Exception as exc:  # a missing optional dependency, a broken plugin
+        cls = algorithms.get(name)
+        algo = cls(bounds=([0.0, 0.0], [1.0, 1.0]), max_iter=1, seed=0)
+        close = getattr(algo, "close", None)
+        if close is not None:
+            close()
+    except (ImportError, MissingDependencyError) as exc:  # the library is not installed
         return str(exc)
+    except Exception:  # anything else is check_grid's to report, with the grid's settings
+        return None
     return None
 
 

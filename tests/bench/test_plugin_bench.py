@@ -96,3 +96,26 @@ def test_a_plugin_gets_the_next_style_of_the_cycle(fake_plugin, tmp_path):
     lines = convergence_figure(sec.panels).axes[0].lines
     assert [ln.get_label() for ln in lines] == [bench.display_name("foa"), "Fake PSO"]
     assert [(ln.get_color(), ln.get_linestyle()) for ln in lines] == list(STYLE_CYCLE[:2])
+
+
+def test_an_optional_algorithm_whose_library_is_missing_is_skipped_with_a_note(toy):
+    from fofly.errors import MissingDependencyError
+
+    class Needy(fofly.algorithms.Algorithm):
+        def __init__(self, *args, **kwargs):
+            raise MissingDependencyError("libneedy is needed for needy but is not installed")
+
+    fofly.algorithms.register("needy", Needy)
+    preset = bench.Preset("needs", "a preset", ("Sphere",), (toy,), optional=("needy", toy))
+    bench.register_preset(preset)
+    try:
+        g = bench.preset_grid("needs", runs=1, max_iter=1)
+    finally:
+        bench.unregister_preset("needs")
+        fofly.algorithms.unregister("needy")
+    assert g.notes == [
+        "preset needs: needy skipped (libneedy is needed for needy but is not installed)"
+    ]
+    assert [c.algorithm.name for c in g.cells] == [toy]  # the installed optional one kept once
+    with pytest.raises(bench.GridError, match="unknown preset 'needs'"):
+        bench.preset_grid("needs")
