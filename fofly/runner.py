@@ -1,16 +1,19 @@
-"""``minimize()``: the ask/evaluate/tell loop, stopping, callbacks and the result object.
+"""``minimize()``: the ask/evaluate/tell loop, stopping rules, callbacks and the result object.
 
 >>> import fofly
 >>> res = fofly.minimize("Sphere", "hmfoa", max_iter=50, seed=0)
 >>> res.fun, res.nit, res.nfev, res.history.shape
 (..., 50, 3060, (51,))
+>>> res = fofly.minimize(lambda X: (X**2).sum(-1), "hmfoa", bounds=([-1] * 3, [1] * 3))
 
-The result is scipy's :class:`~scipy.optimize.OptimizeResult`.  With ``runs=R`` every
-per-run entry gets a leading run axis.
+The result is a :class:`MinimizeResult` (scipy's :class:`~scipy.optimize.OptimizeResult`
+with a :meth:`~MinimizeResult.plot` method).  With ``runs=R`` every per-run entry gets a
+leading run axis.  The loop uses only the public :class:`~fofly.algorithms.Algorithm` API.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -18,143 +21,294 @@ from scipy.optimize import OptimizeResult
 
 from ._seeding import Seed
 from .algorithms.base import Algorithm
+from .envs.base import Problem
+from .errors import ArgumentTypeError, check_int, check_real
 
-__all__ = ["minimize"]
+__all__ = ["MinimizeResult", "minimize"]
 
 
-def _problem(env_or_id: Any) -> Any:
+class MinimizeResult(OptimizeResult):
+    """scipy's ``OptimizeResult`` with the run's curves and a :meth:`plot` method.
+
+    Keys: ``x``, ``fun``, ``nfev``, ``nit``, ``success``, ``message``, ``history`` (the
+    best-so-far after each iteration, index 0 = after the initialisation: ``(nit + 1,)`` or
+    ``(runs, nit + 1)``), ``history_nfev`` (the evaluations told at the same points, same
+    shape: the x axis of a best-so-far-vs-evaluations plot), ``optimum`` (the problem's known
+    optimal value, or ``None``), ``algorithm`` (the instance) and ``problem``.
+    """
+
+    def plot(self, **kw: Any) -> Any:
+        """A matplotlib ``Figure`` of this result: ``fofly.plotting.plot_result(self, **kw)``."""
+        from .plotting import plot_result  # the plotting layer sits above the runner
+
+        return plot_result(self, **kw)
+
+
+def _problem(env_or_id: Any, bounds: Any, vectorize: bool, options: dict[str, Any]) -> Any:
+    """The problem, and the ``options`` it did not take (left for the algorithm)."""
     if isinstance(env_or_id, str):
+        if bounds is not None:
+            raise ArgumentTypeError("bounds= is for a plain function; a problem id has its box")
         from . import make
 
-        return make(env_or_id)
+        return make(env_or_id, **options)
     p = getattr(env_or_id, "unwrapped", env_or_id)
-    if not callable(getattr(p, "evaluate", None)) or not hasattr(p, "lower"):
-        raise TypeError(
-            "env_or_id must be a fofly problem, a Gymnasium env wrapping one, or a problem id "
-            f"such as 'Sphere'; got {type(env_or_id).__name__}"
-        )
-    return p
+    if isinstance(p, Problem) or (callable(getattr(p, "evaluate", None)) and hasattr(p, "lower")):
+        if bounds is not None:
+            raise ArgumentTypeError("bounds= is for a plain function; a problem has its box")
+        return p
+    if callable(env_or_id):
+        if bounds is None:
+            raise ArgumentTypeError(
+                "a plain function needs bounds=(lower, upper), e.g. bounds=([-5] * 3, [5] * 3)"
+            )
+        return Problem.from_function(env_or_id, bounds, vectorize=vectorize)
+    raise ArgumentTypeError(
+        "env_or_id must be a fofly problem, a Gymnasium env wrapping one, a problem id "
+        f"such as 'Sphere', or a function with bounds=; got {type(env_or_id).__name__}"
+    )
+
+
+def _algorithm_class(algorithm: Any) -> type | None:
+    if isinstance(algorithm, Algorithm):
+        return None
+    if isinstance(algorithm, str):
+        from . import algorithms
+
+        return algorithms.get(algorithm)
+    if isinstance(algorithm, type) and issubclass(algorithm, Algorithm):
+        return algorithm
+    raise ArgumentTypeError(
+        "algorithm must be a registry name (see fofly.algorithms.available()), an "
+        f"Algorithm subclass or an instance; got {algorithm!r}"
+    )
 
 
 def _algorithm(
-    algorithm: Any, problem: Any, settings: dict[str, Any], hyper: dict[str, Any]
+    algorithm: Any, cls: type | None, problem: Any, settings: dict[str, Any], hyper: dict
 ) -> tuple[Algorithm, bool]:
     """The algorithm instance and whether ``minimize`` built it (and so may close it)."""
     given = {k: v for k, v in settings.items() if v is not None}
-    if isinstance(algorithm, Algorithm):
+    if cls is None:
         if given or hyper:
-            raise TypeError(
-                "algorithm is already an instance; pass pop_size, max_iter, seed, runs and "
+            raise ArgumentTypeError(
+                "algorithm is already an instance; pass pop_size, max_iter, seed, runs, x0 and "
                 f"hyper-parameters to its constructor, not to minimize (got {sorted(given)}"
                 f"{' + ' + str(sorted(hyper)) if hyper else ''})"
             )
         return algorithm, False
-    if isinstance(algorithm, str):
-        from . import algorithms
-
-        cls = algorithms.get(algorithm)
-    elif isinstance(algorithm, type) and issubclass(algorithm, Algorithm):
-        cls = algorithm
-    else:
-        raise TypeError(
-            "algorithm must be a registry name (see fofly.algorithms.available()), an "
-            f"Algorithm subclass or an instance; got {algorithm!r}"
-        )
     return cls(problem, **given, **hyper), True
-
-
-def _squeeze(algo: Algorithm, a: np.ndarray) -> Any:
-    return a if algo.runs is not None else a[0]
 
 
 def minimize(
     env_or_id: Any,
     algorithm: Any,
     *,
+    bounds: Any = None,
+    vectorize: bool = True,
+    x0: Any = None,
     pop_size: int | None = None,
     max_iter: int | None = None,
     seed: Seed = None,
     runs: int | None = None,
-    callback: Any = None,
-    **hyper: Any,
-) -> OptimizeResult:
-    """Minimise a problem with an optimiser; scipy-style result.
+    target: float | None = None,
+    ftol: float | None = None,
+    ftol_iter: int = 10,
+    callback: Callable[[OptimizeResult], Any] | None = None,
+    progress: bool = False,
+    **kwargs: Any,
+) -> MinimizeResult:
+    """Minimise a problem or a plain function with an optimiser; scipy-style result.
 
     Parameters
     ----------
     env_or_id:
-        A fofly problem, a Gymnasium env wrapping one (``.unwrapped`` is used) or a problem
-        id for :func:`fofly.make` (``"Sphere"``, ``"fofly/Rastrigin-v0"``).
+        A fofly problem, a Gymnasium env wrapping one (``.unwrapped`` is used), a problem id
+        for :func:`fofly.make` (``"Sphere"``, ``"fofly/Rastrigin-v0"``), or a plain function
+        ``f`` with ``bounds=`` (see :meth:`fofly.envs.Problem.from_function`).
     algorithm:
         A registry name (``"hmfoa"``), an :class:`~fofly.algorithms.Algorithm` subclass, or an
         instance (then the settings below belong to its constructor, not here).
-    pop_size, max_iter, seed, runs, **hyper:
+    bounds, vectorize:
+        For a plain function: the box ``(lower, upper)``, and whether ``f`` takes a batch
+        ``(..., dim) -> (...)`` (``True``, the default) or one point ``(dim,) -> float``.
+    x0:
+        A starting point ``(dim,)`` or one per run ``(runs, dim)``, for the algorithms that
+        use one (``supports_x0``: lgms-foa, ae-lgms-foa, hmfoa, scipy-de); others refuse it.
+    pop_size, max_iter, seed, runs:
         Passed to the algorithm (``max_iter`` defaults to the algorithm's 1000).
+    target:
+        Stop once every run's best-so-far is ``<= target`` (``success`` true).
+    ftol, ftol_iter:
+        Stop once, in every run, the best-so-far improved by no more than
+        ``ftol * max(1, |f|)`` over the last ``ftol_iter`` iterations (``success`` true).
     callback:
         ``callback(intermediate_result)`` after every completed iteration, with an
         ``OptimizeResult`` holding ``x``, ``fun``, ``nit`` and ``nfev`` (per-run arrays
         with ``runs``).  Returning ``True`` or raising ``StopIteration`` stops the run.
+    progress:
+        Show a ``tqdm`` progress bar on stderr (iterations, evaluations, best so far).
+    **kwargs:
+        The algorithm's hyper-parameters (its ``defaults``); with a problem id, the other
+        names are the problem's settings (``dim=``, ``shift_seed=``, ...) for
+        :func:`fofly.make`.
 
     Returns
     -------
-    OptimizeResult
-        ``x``, ``fun``, ``nfev``, ``nit``, ``success``, ``message``, ``history`` (the
-        best-so-far after each iteration; index 0 = after the initialisation: shape
-        ``(nit + 1,)``, or ``(runs, nit + 1)``), ``algorithm`` (the instance) and
-        ``problem``.  ``success`` is true when the algorithm finished its iterations,
-        false when the callback stopped it (as in scipy).
+    MinimizeResult
+        ``x``, ``fun``, ``nfev``, ``nit``, ``success``, ``message``, ``history``,
+        ``history_nfev``, ``optimum``, ``algorithm`` and ``problem`` (see
+        :class:`MinimizeResult`).  ``success`` is false when the callback stopped the run
+        (as in scipy).
     """
-    problem = _problem(env_or_id)
-    settings = {"pop_size": pop_size, "max_iter": max_iter, "seed": seed, "runs": runs}
-    algo, owned = _algorithm(algorithm, problem, settings, hyper)
-    if callback is not None and not callable(callback):
-        raise TypeError(f"callback must be callable, got {callback!r}")
-    history: list[np.ndarray] = []
-    stopped = False
-    nit0 = algo.nit  # a resumed instance: its history starts where it stands
-    if algo.initialized:
-        history.append(np.array(algo._best_f))
+    cls = _algorithm_class(algorithm)
+    accepted = set(cls.defaults) if cls is not None else set()
+    hyper = {k: v for k, v in kwargs.items() if k in accepted}
+    options = {k: v for k, v in kwargs.items() if k not in accepted}
+    if options and not isinstance(env_or_id, str):
+        hyper.update(options)  # the algorithm names them as unknown
+        options = {}
     try:
-        pending = algo._pending  # a state restored between ask and tell
+        problem = _problem(env_or_id, bounds, vectorize, options)
+    except TypeError as exc:
+        if not options or "keyword argument" not in str(exc):
+            raise
+        known = ", ".join(sorted(accepted)) or "none"
+        raise ArgumentTypeError(
+            f"unknown hyper-parameter(s) {sorted(options)}: not a hyper-parameter of "
+            f"{getattr(cls, '__name__', 'the algorithm')} (accepted: {known}) nor a setting "
+            f"of the problem ({exc})"
+        ) from None
+    if callback is not None and not callable(callback):
+        raise ArgumentTypeError(f"callback must be callable, got {callback!r}")
+    if target is not None:
+        target = check_real("target", target, finite=False)
+    if ftol is not None:
+        ftol = check_real("ftol", ftol, minimum=0.0)
+        ftol_iter = check_int("ftol_iter", ftol_iter, minimum=1)
+    settings = {
+        "pop_size": pop_size,
+        "max_iter": max_iter,
+        "seed": seed,
+        "runs": runs,
+        "x0": x0,
+    }
+    algo, owned = _algorithm(algorithm, cls, problem, settings, hyper)
+    loop = _Loop(algo, problem, callback, target, ftol, ftol_iter, progress)
+    try:
+        loop.run()
+    finally:
+        loop.close()
+        if owned:
+            algo.close()
+    return loop.result()
+
+
+class _Loop:
+    """One ``minimize`` run: the ask/evaluate/tell loop and its book-keeping."""
+
+    def __init__(self, algo, problem, callback, target, ftol, ftol_iter, progress) -> None:
+        self.algo, self.problem, self.callback = algo, problem, callback
+        self.target, self.ftol, self.ftol_iter = target, ftol, ftol_iter
+        self.history: list[np.ndarray] = []
+        self.history_nfev: list[np.ndarray] = []
+        self.reason: str | None = None  # why the loop stopped early
+        self.nit0 = algo.nit  # a resumed instance: its history starts where it stands
+        self.bar = _progress_bar(algo) if progress else None
+        if algo.initialized:
+            self._record(1)
+
+    def _record(self, n: int) -> None:
+        self.history.extend([np.array(self.algo.run_best_f)] * n)
+        self.history_nfev.extend([np.array(self.algo.run_nfev)] * n)
+
+    def run(self) -> None:
+        algo, problem = self.algo, self.problem
+        pending = algo.pending  # a state restored between ask and tell
         while not algo.stop or pending is not None:
             if pending is not None:
-                X, pending = (pending if algo.runs is not None else pending[0]).copy(), None
+                X, pending = pending, None
             else:
                 X = algo.ask()
             algo.tell(X, problem.evaluate(X))
             if not algo.initialized:
                 continue
-            new = algo.nit - nit0 + 1 - len(history)
+            new = algo.nit - self.nit0 + 1 - len(self.history)
             if new <= 0:
                 continue
-            history.extend([np.array(algo._best_f)] * new)
-            if callback is not None and algo.nit > nit0 and _call(callback, algo):
-                stopped = True
-                break
-    finally:
-        if owned:
-            algo.close()
-    if not history:
-        history.append(np.array(algo._best_f))
-    H = np.stack(history, axis=1)  # (R, nit + 1)
-    if stopped:
-        message = f"stopped by the callback after {algo.nit} iteration(s)"
-    elif algo.nit >= algo.max_iter:
-        message = f"max_iter = {algo.max_iter} iterations completed"
-    else:
-        message = f"the algorithm stopped after {algo.nit} of {algo.max_iter} iterations"
-    R = algo._R
-    return OptimizeResult(
-        x=algo.best_x,
-        fun=algo.best_f,
-        nfev=algo.nfev,
-        nit=algo.nit if algo.runs is None else np.full(R, algo.nit),
-        success=not stopped,
-        message=message,
-        history=_squeeze(algo, H),
-        algorithm=algo,
-        problem=problem,
-    )
+            self._record(new)
+            if self.bar is not None:
+                self.bar.update(algo.nit - self.bar.n)
+                best = float(np.min(algo.run_best_f))
+                self.bar.set_postfix(nfev=int(algo.run_nfev.max()), best=f"{best:.6g}")
+            if algo.nit > self.nit0 and self._should_stop():
+                return
+
+    def _should_stop(self) -> bool:
+        algo = self.algo
+        if self.callback is not None and _call(self.callback, algo):
+            self.reason = "callback"
+            return True
+        f = algo.run_best_f
+        if self.target is not None and (f <= self.target).all():
+            self.reason = "target"
+            return True
+        k = self.ftol_iter
+        if self.ftol is not None and len(self.history) > k:
+            old = self.history[-1 - k]
+            with np.errstate(invalid="ignore"):
+                gain = old - f  # >= 0; inf - inf is NaN: no finite value yet
+                scale = np.maximum(1.0, np.abs(f))
+            if (np.isfinite(gain) & (gain <= self.ftol * scale)).all():
+                self.reason = "ftol"
+                return True
+        return False
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+
+    def result(self) -> MinimizeResult:
+        algo = self.algo
+        if not self.history:
+            self._record(1)
+        H = np.stack(self.history, axis=1)  # (R, nit + 1)
+        N = np.stack(self.history_nfev, axis=1)
+        messages = {
+            "callback": f"stopped by the callback after {algo.nit} iteration(s)",
+            "target": f"every run reached target = {self.target!r} after {algo.nit} iteration(s)",
+            "ftol": (
+                f"converged: best-so-far improved by <= ftol = {self.ftol!r} (relative) over "
+                f"{self.ftol_iter} iteration(s), after {algo.nit}"
+            ),
+        }
+        if self.reason is not None:
+            message = messages[self.reason]
+        elif algo.nit >= algo.max_iter:
+            message = f"max_iter = {algo.max_iter} iterations completed"
+        else:
+            message = f"the algorithm stopped after {algo.nit} of {algo.max_iter} iterations"
+        squeeze = (lambda a: a) if algo.batched else (lambda a: a[0])
+        return MinimizeResult(
+            x=algo.best_x,
+            fun=algo.best_f,
+            nfev=algo.nfev,
+            nit=algo.nit if not algo.batched else np.full(algo.runs, algo.nit),
+            success=self.reason != "callback",
+            message=message,
+            history=squeeze(H),
+            history_nfev=squeeze(N),
+            optimum=getattr(self.problem, "optimum", None),
+            algorithm=algo,
+            problem=self.problem,
+        )
+
+
+def _progress_bar(algo: Algorithm) -> Any:
+    from tqdm.auto import tqdm
+
+    name = type(algo).display_name or type(algo).name or type(algo).__name__
+    return tqdm(total=algo.max_iter, initial=algo.nit, desc=name, unit="it", leave=False)
 
 
 def _call(callback: Any, algo: Algorithm) -> bool:

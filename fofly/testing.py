@@ -8,29 +8,38 @@ Like Gymnasium's ``check_env``, for algorithms::
 
 It raises ``AssertionError`` naming the first broken rule, and checks that
 
+* the class metadata: ``name``, ``display_name`` and a one-line ``description`` are
+  strings, ``paper`` a string or ``None``, ``default_pop_size`` an int >= ``min_pop_size``,
+  ``defaults`` a dict;
 * every ``ask()`` is a float64 array of shape ``(runs, n, dim)`` (``(n, dim)`` without
-  ``runs``), finite and inside the box, and the run ends (``stop``) after ``max_iter``;
+  ``runs``), finite and inside the box, and the run ends (``stop``) after ``max_iter``
+  (the base counts iterations: ``nit`` never jumps by more than one per tell);
 * ``best_f`` / ``best_x`` are the best told so far, ``nfev`` and ``nit`` add up;
 * the same seed gives identical runs, another seed a different one;
 * batched runs equal the same seeds run one at a time (``seed=[a, b, c], runs=3`` vs
   ``seed=[a]``): the same asks (unless the batch had to pad asks because its runs needed
   different numbers of candidates) and the same best_x, best_f, nfev and nit;
 * ``state_dict()`` holds plain data only (arrays, numbers, strings, lists/dicts; no
-  pickle), and a fresh instance that loads it -- between iterations or between an
-  ``ask()`` and its ``tell()`` -- continues to the identical result;
+  pickle) that matches the declared ``state_fields``, and a fresh instance that loads it --
+  between iterations or between an ``ask()`` and its ``tell()``, as it is, after a JSON
+  round trip, or through a checkpoint file (``save`` / ``load``) -- continues to the
+  identical result; a refused load (a truncated generator list) leaves the instance as it was;
 * bad input is refused with a clear error and leaves the run intact: ``tell()`` with the
   wrong shape, NaN fitness or candidates that were not asked (``ValueError``), ``tell()``
-  without ``ask()`` and ``ask()`` twice (``RuntimeError``), unknown hyper-parameters
-  (``TypeError``).
+  without ``ask()`` and ``ask()`` twice (``RuntimeError``), complex or string
+  fitness (``ValueError``), unknown hyper-parameters (``TypeError``).
 """
 
 from __future__ import annotations
 
+import json
+import tempfile
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from .algorithms.base import Algorithm
+from .algorithms.base import Algorithm, CheckpointError
 from .envs.base import Problem
 
 __all__ = ["CheckProblem", "check_algorithm"]
@@ -48,7 +57,7 @@ class CheckProblem(Problem):
         )
         self.centre = np.array([1.5, 3.9, -2.5, 0.25])
 
-    def _fitness(self, X: Any) -> Any:
+    def fitness(self, X: Any) -> Any:
         Z = X - self.centre
         return (Z * Z).sum(axis=-1) + 0.1 * (1.0 - np.cos(3.0 * Z)).sum(axis=-1)
 
@@ -116,7 +125,7 @@ class _Checker:
             X = self.ask(algo, runs)
             F = self.problem.evaluate(X)
             algo.tell(X, F)
-            if not nit <= algo.nit <= algo.max_iter:
+            if not nit <= algo.nit <= min(nit + 1, algo.max_iter):
                 self.fail(f"nit went from {nit} to {algo.nit} (max_iter = {algo.max_iter})")
             trace.append((X, F))
             if len(trace) > _MAX_ASKS:
@@ -130,6 +139,16 @@ class _Checker:
             self.fail("the class must set `name` (its registry name)")
         if not isinstance(cls.defaults, dict):
             self.fail("the class must set `defaults` (a dict of hyper-parameters)")
+        for key in ("display_name", "description"):
+            if not isinstance(getattr(cls, key), str):
+                self.fail(f"{key} must be a str, got {getattr(cls, key)!r}")
+        if "\n" in cls.description:
+            self.fail(f"description must be one line, got {cls.description!r}")
+        if not (cls.paper is None or isinstance(cls.paper, str)):
+            self.fail(f"paper must be a str or None (the citation), got {cls.paper!r}")
+        dp = cls.default_pop_size
+        if isinstance(dp, bool) or not isinstance(dp, int) or dp < cls.min_pop_size:
+            self.fail(f"default_pop_size must be an int >= min_pop_size, got {dp!r}")
         algo = self.make(seed=0)
         if set(algo.params) != set(cls.defaults):
             self.fail(f"params {sorted(algo.params)} must have the keys of defaults")
@@ -185,7 +204,7 @@ class _Checker:
         self.check_same(reference, again, "the same seed")
         other = self.make(seed=_SEED + 1, runs=3)
         if np.array_equal(self.ask(other, 3), reference[0][0]):
-            self.fail("a different seed gave the same first ask: is the seed ignored?")
+            self.fail("a different seed gave the same first ask: is the paper ignored?")
 
     def check_batched(self) -> None:
         seeds = [11, 22, 33]
@@ -208,26 +227,57 @@ class _Checker:
                 self.check_same(mine_rows, rows, what)
             # else: the batch padded some asks (runs needing different n); results agree
 
+    def restore(self, how: str, a: Algorithm, sd: dict) -> Algorithm:
+        """A fresh instance holding ``sd``: loaded as it is, after JSON, or from a file."""
+        if how == "file":
+            with tempfile.TemporaryDirectory() as tmp:
+                b = type(a).load(a.save(Path(tmp) / "checkpoint.npz"))
+            self.instances.append(b)
+            return b
+        b = self.make(seed=0, runs=3)
+        b.load_state_dict(json.loads(json.dumps(_lists(sd))) if how == "json" else sd)
+        return b
+
     def check_state_dict(self, reference: list) -> None:
         half = max(1, len(reference) // 2)
-        for pending in (False, True):
+        for pending, how in ((False, "dict"), (True, "dict"), (False, "json"), (True, "file")):
             a = self.make(seed=_SEED, runs=3)
             self.run(a, 3, upto=half)
             X = a.ask() if pending else None
             sd = a.state_dict()
             _check_plain(self, sd, "state_dict()")
-            b = self.make(seed=0, runs=3)
-            b.load_state_dict(sd)
+            try:
+                b = self.restore(how, a, sd)
+            except CheckpointError as exc:
+                self.fail(f"its own state ({how}) does not load: {exc}")
             if X is not None:
                 F = self.problem.evaluate(X)
                 a.tell(X, F)
                 b.tell(X, F)
             rest_a, rest_b = self.run(a, 3), self.run(b, 3)
             where = "between an ask and its tell" if pending else "between iterations"
+            where += _HOW[how]
             self.check_same(rest_a, rest_b, f"load_state_dict() {where}")
             self.check_same(reference[half + pending :], rest_b, f"a run resumed {where}")
             if not np.array_equal(a.best_f, b.best_f) or not np.array_equal(a.nfev, b.nfev):
                 self.fail(f"a run resumed {where} ends with a different best_f or nfev")
+
+    def check_refused_load(self, reference: list) -> None:
+        """A bad state is refused and leaves the instance as it was (all-or-nothing)."""
+        half = max(1, len(reference) // 2)
+        a = self.make(seed=_SEED, runs=3)
+        self.run(a, 3, upto=half)
+        before = a.state_dict()
+        bad = dict(before, rng=before["rng"][:1], nit=before["nit"] + 1)
+        try:
+            a.load_state_dict(bad)
+        except ValueError:
+            pass
+        else:
+            self.fail("load_state_dict() with a truncated rng list must raise ValueError")
+        if not _same(a.state_dict(), before):
+            self.fail("a refused load_state_dict() changed the instance")
+        self.check_same(reference[half:], self.run(a, 3), "a run after a refused load")
 
     def check_bad_input(self, reference: list) -> None:
         a = self.make(seed=_SEED, runs=3)
@@ -253,6 +303,8 @@ class _Checker:
             "X of the wrong shape": (X[:, :, :-1], F),
             "F of the wrong shape": (X, F[:, :1] if F.shape[1] > 1 else F[:1]),
             "NaN fitness": (X, nan),
+            "complex fitness": (X, F + 1j),
+            "string fitness": (X, F.astype(str)),
             "candidates that were not asked": (moved, F),
         }
         for what, (bx, bf) in bad.items():
@@ -264,6 +316,26 @@ class _Checker:
                 self.fail(f"tell() with {what} must raise ValueError")
         a.tell(X, F)  # the refused tells left the run intact
         self.check_same(reference[1:], self.run(a, 3), "a run after refused tells")
+
+
+_HOW = {"dict": "", "json": " (after a JSON round trip)", "file": " (from a file)"}
+
+
+def _lists(v: Any) -> Any:
+    """Plain data with arrays as lists (what ``json.dumps`` takes)."""
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, np.generic):
+        return v.item()
+    if isinstance(v, dict):
+        return {k: _lists(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_lists(x) for x in v]
+    return v
+
+
+def _same(a: Any, b: Any) -> bool:
+    return json.dumps(_lists(a), sort_keys=True) == json.dumps(_lists(b), sort_keys=True)
 
 
 def _check_plain(checker: _Checker, value: Any, where: str) -> None:
@@ -312,6 +384,7 @@ def check_algorithm(
         checker.check_reproducible(reference)
         checker.check_batched()
         checker.check_state_dict(reference)
+        checker.check_refused_load(reference)
         checker.check_bad_input(reference)
     finally:
         checker.close()

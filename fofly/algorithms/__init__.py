@@ -11,7 +11,8 @@ A third-party package adds an optimiser by declaring, in its own ``pyproject.tom
     [project.entry-points."fofly.algorithms"]
     my-algo = "my_package.module:MyAlgorithm"
 
-where ``MyAlgorithm`` subclasses :class:`fofly.algorithms.Algorithm`.  In a script,
+where ``MyAlgorithm`` subclasses :class:`fofly.algorithms.Algorithm` (the author contract is
+in :mod:`fofly.algorithms.base` and the README's "Writing an optimiser").  In a script,
 ``fofly.algorithms.register("my-algo", MyAlgorithm)`` does the same for this process.
 Set ``FOFLY_DISABLE_PLUGIN_AUTOLOAD=1`` to ignore third-party entry points.
 """
@@ -21,11 +22,13 @@ from __future__ import annotations
 from typing import Any
 
 from ..registry import PluginInfo, Registry
-from .base import Algorithm, resolve_bounds
+from .base import Algorithm, CheckpointError, StateField, resolve_bounds
 
 __all__ = [
     "REGISTRY",
     "Algorithm",
+    "CheckpointError",
+    "StateField",
     "available",
     "get",
     "make",

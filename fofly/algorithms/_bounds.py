@@ -1,4 +1,4 @@
-"""Bound repairs shared by the optimisers (spec §1): ``clip`` and the seed's eq. (21).
+"""Bound repairs shared by the optimisers (docs/spec.md §1): ``clip`` and the paper's eq. (21).
 
 Both work on arrays with any leading axes and return an array inside ``[lower, upper]``.
 """
@@ -28,7 +28,7 @@ def rule21(
     rand: np.ndarray,
     width: np.ndarray | None = None,
 ) -> np.ndarray:
-    """The seed's cross-border rule, eq. (21), with ``rand ~ U(0, 1)`` per component.
+    """The paper's cross-border rule, eq. (21), with ``rand ~ U(0, 1)`` per component.
 
     ``x_j > U_j -> U_j - min(x_j - U_j, U_j - L_j) * rand``;
     ``x_j < L_j -> L_j + min(L_j - x_j, U_j - L_j) * rand`` (a capped random reflection);

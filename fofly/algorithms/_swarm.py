@@ -1,10 +1,10 @@
-"""The swarm-location machinery shared by FOA, IFOA and SFOA (spec §2, §5, §6).
+"""The swarm-location machinery shared by FOA, IFOA and SFOA (docs/spec.md §2, §5, §6).
 
 One swarm location ``(X_axis, Y_axis)`` per run; every generation ``m`` flies step around it,
 ``S = 1 / Dist`` (SFOA: with a quadrant sign) is the decision vector, and the swarm moves to
 the generation's best fly when it improves strictly on ``f*`` ("vision").  Generation 0 (the
 initial one) moves the swarm unconditionally and is iteration 0; generations 1..T are the
-iterations, so a run costs ``m (T + 1)`` evaluations (spec §9).
+iterations, so a run costs ``m (T + 1)`` evaluations (docs/spec.md §9).
 
 Each generation draws its random numbers with one generator call per run.
 """
@@ -16,11 +16,11 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._bounds import check_bound, clip, rule21
-from .base import Algorithm
+from .base import Algorithm, StateField
 
 __all__ = ["SwarmFOA"]
 
-_TINY = np.finfo(np.float64).tiny  # guards Dist = 0 (spec §2)
+_TINY = np.finfo(np.float64).tiny  # guards Dist = 0 (docs/spec.md §2)
 
 
 def _dist(X: np.ndarray, Y: np.ndarray) -> np.ndarray:
@@ -57,9 +57,16 @@ class SwarmFOA(Algorithm):
     """
 
     defaults: ClassVar[dict[str, Any]] = {"bound": "clip", "zone": (0.0, 10.0), "h": 1.0}
-    _state_keys = ("_xa", "_ya", "_fstar", "_gen", "_xi", "_yi")
+    state_fields = (
+        StateField.array("_xa", "runs", "dim"),  # X_axis
+        StateField.array("_ya", "runs", "dim"),  # Y_axis
+        StateField.array("_fstar", "runs"),  # f*
+        StateField.scalar("_gen", "int"),  # the generation asked next (0 = the initial one)
+        StateField.array("_xi", "runs", "pop_size", "dim", optional=True),  # pending flies
+        StateField.array("_yi", "runs", "pop_size", "dim", optional=True),
+    )
 
-    def _check_params(self, params: dict[str, Any]) -> None:
+    def check_params(self, params: dict[str, Any]) -> None:
         params["bound"] = check_bound(params["bound"])
         params["zone"] = _check_zone(params["zone"])
         params["h"] = _check_positive("h", params["h"])
@@ -75,23 +82,25 @@ class SwarmFOA(Algorithm):
     def _shared_step(self) -> bool:
         return False
 
-    def _init_state(self) -> None:
+    def setup(self) -> None:
         a, b = self.params["zone"]
-        zone = self._draw(lambda g: g.uniform(a, b, (2, self.dim)))  # (R, 2, D)
+        zone = self.draw(lambda g: g.uniform(a, b, (2, self.dim)))  # (R, 2, D)
         self._xa = zone[:, 0].copy()
         self._ya = zone[:, 1].copy()
-        self._fstar = np.full(self._R, np.inf)
+        self._fstar = np.full(self.runs, np.inf)
         self._gen = 0  # index of the generation asked next (0 = the initial one)
         self._xi: np.ndarray | None = None  # the pending generation's fly coordinates
         self._yi: np.ndarray | None = None
+
+    def derive(self) -> None:
         self._widths = self._step_widths()
 
-    def _ask(self) -> np.ndarray:
+    def propose(self) -> np.ndarray:
         m, D = self.pop_size, self.dim
         ns = 1 if self._shared_step() else D  # one scalar per fly, or one per dimension
         nb = m * D if self.params["bound"] == "rule21" else 0
-        u = self._random(2 * m * ns + nb)  # one generator call per run
-        steps = u[:, : 2 * m * ns].reshape(self._R, 2, m, ns)
+        u = self.random(2 * m * ns + nb)  # one generator call per run
+        steps = u[:, : 2 * m * ns].reshape(self.runs, 2, m, ns)
         steps *= 2.0
         steps -= 1.0  # U(-1, 1)
         steps *= self._widths
@@ -102,19 +111,13 @@ class SwarmFOA(Algorithm):
             return rule21(S, self.lower, self.upper, u[:, 2 * m * ns :].reshape(S.shape))
         return clip(S, self.lower, self.upper, out=S)
 
-    def _tell(self, X: np.ndarray, F: np.ndarray) -> None:
-        r = np.arange(self._R)
+    def observe(self, X: np.ndarray, F: np.ndarray) -> None:
+        r = np.arange(self.runs)
         b = F.argmin(axis=1)
         fb = F[r, b]
-        move = fb < self._fstar if self._gen > 0 else np.ones(self._R, dtype=bool)
+        move = fb < self._fstar if self._gen > 0 else np.ones(self.runs, dtype=bool)
         self._xa[move] = self._xi[move, b[move]]
         self._ya[move] = self._yi[move, b[move]]
         self._fstar[move] = fb[move]
         self._xi = self._yi = None
-        if self._gen > 0:
-            self.nit += 1
-        self._gen += 1
-
-    def load_state_dict(self, sd: dict[str, Any]) -> None:
-        super().load_state_dict(sd)
-        self._widths = self._step_widths()
+        self._gen += 1  # generation 0 is the initialisation; each later one an iteration

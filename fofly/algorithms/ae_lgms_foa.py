@@ -1,9 +1,9 @@
 """AE-LGMS-FOA: Darvish & Ebrahimzadeh, IEEE Trans. Antennas Propag. 66(4) (2018) 1756-1766.
 
-Spec §4.  [RECON]: only the abstract was available ("a new search engine to enhance the
+docs/spec.md §4.  [RECON]: only the abstract was available ("a new search engine to enhance the
 efficiency ... during high-dimensional problems"); "AE" = average engine.  Parameters (seed
 §4.1): ``p = 0.005``, ``omega0 = 1``, ``n = 10``, and 80 % of the best population builds
-``X_Av``.  The reconstruction below matches the seed's Table 3 on all eight functions within
+``X_Av``.  The reconstruction below matches the paper's Table 3 on all eight functions within
 a factor of about 3 [NUM].
 
 * [INTERP] ``p`` is LGMS's start scale renamed; ``n`` is the exponent of a new schedule
@@ -31,15 +31,25 @@ import numpy as np
 
 from ._bounds import clip
 from ._swarm import _check_positive
+from .base import StateField
 from .lgms_foa import IncumbentSwarm
 
 __all__ = ["AELGMSFOA"]
 
 
 class AELGMSFOA(IncumbentSwarm):
-    """AE-LGMS-FOA, reconstructed (spec §4); ``p``, ``omega0``, ``n``, ``elite``, ..."""
+    """AE-LGMS-FOA, reconstructed (docs/spec.md §4); ``p``, ``omega0``, ``n``, ``elite``, ..."""
 
     name: ClassVar[str] = "ae-lgms-foa"
+    display_name: ClassVar[str] = "AE-LGMS-FOA"
+    description: ClassVar[str] = (
+        "LGMS-FOA with an average engine over the elite flies (reconstructed)"
+    )
+    paper: ClassVar[str | None] = (
+        "A. Darvish, A. Ebrahimzadeh, Improved fruit-fly optimization algorithm and its "
+        "applications in antenna arrays synthesis, IEEE Trans. Antennas Propag. 66(4) (2018) "
+        "1756-1766"
+    )
     defaults: ClassVar[dict[str, Any]] = {
         "p": 0.005,
         "omega0": 1.0,
@@ -50,10 +60,15 @@ class AELGMSFOA(IncumbentSwarm):
         "match_budget": False,
     }
     _scale_param: ClassVar[str] = "p"
-    _state_keys = (*IncumbentSwarm._state_keys, "_gx", "_gf", "_avg")
+    state_fields = (
+        *IncumbentSwarm.state_fields,
+        StateField.array("_gx", "runs", "dim", optional=True),  # the generation's best fly
+        StateField.array("_gf", "runs", optional=True),  # ... and its value
+        StateField.array("_avg", "runs", "dim", optional=True),  # the pending X_Av
+    )
 
-    def _check_params(self, params: dict[str, Any]) -> None:
-        super()._check_params(params)
+    def check_params(self, params: dict[str, Any]) -> None:
+        super().check_params(params)
         params["n"] = _check_positive("n", params["n"])
         elite = params["elite"]
         if isinstance(elite, bool) or not isinstance(elite, (int, float)) or not 0 < elite <= 1:
@@ -64,10 +79,8 @@ class AELGMSFOA(IncumbentSwarm):
         if params["match_budget"] and self.pop_size < 2:
             raise ValueError("match_budget=True needs pop_size >= 2 (m - 1 flies + X_Av)")
 
-    def _init_state(self) -> None:
-        super()._init_state()
-        self._nflies = self.pop_size - 1 if self.params["match_budget"] else self.pop_size
-        self._k = max(1, round(self.params["elite"] * self._nflies))
+    def setup(self) -> None:
+        super().setup()
         self._gx: np.ndarray | None = None  # the pending generation's best fly (R, D)
         self._gf: np.ndarray | None = None  # ... and its value (R,)
         self._avg: np.ndarray | None = None  # the pending X_Av (R, D)
@@ -75,8 +88,7 @@ class AELGMSFOA(IncumbentSwarm):
     def _init_tells_for(self, incumbent: bool) -> int:
         return 3 if incumbent else 2  # (start,) flies of generation 0, X_Av of generation 0
 
-    def load_state_dict(self, sd: dict[str, Any]) -> None:
-        super().load_state_dict(sd)
+    def derive(self) -> None:
         self._nflies = self.pop_size - 1 if self.params["match_budget"] else self.pop_size
         self._k = max(1, round(self.params["elite"] * self._nflies))
 
@@ -84,18 +96,17 @@ class AELGMSFOA(IncumbentSwarm):
         """``omega_t = omega0 * (1 - t / T)^n`` [RECON]."""
         return self.params["omega0"] * (1.0 - t / self.max_iter) ** self.params["n"]
 
-    def _ask(self) -> np.ndarray:
+    def propose(self) -> np.ndarray:
         if self._phase == "average":
             return self._avg[:, None, :]
         if self._phase == "start":
-            return super()._ask()
+            return super().propose()
         return self._flies(self._nflies)
 
-    def _tell(self, X: np.ndarray, F: np.ndarray) -> None:
+    def observe(self, X: np.ndarray, F: np.ndarray) -> bool:
         if self._phase == "start":
-            super()._tell(X, F)
-            return
-        r = np.arange(self._R)
+            return super().observe(X, F)
+        r = np.arange(self.runs)
         if self._phase == "flies":
             order = np.argsort(F, axis=1, kind="stable")
             best = order[:, 0]
@@ -104,7 +115,7 @@ class AELGMSFOA(IncumbentSwarm):
             elite = np.take_along_axis(X, order[:, : self._k, None], axis=1)
             self._avg = clip(elite.mean(axis=1), self.lower, self.upper)
             self._phase = "average"
-            return
+            return False  # the generation ends with X_Av's evaluation
         # the average engine's point has been evaluated: pick the generation's candidate
         fav = F[:, 0]
         use_fly = self._gf <= fav
@@ -113,3 +124,4 @@ class AELGMSFOA(IncumbentSwarm):
         self._accept(cand[:, None, :], fc[:, None])
         self._gx = self._gf = self._avg = None
         self._end_generation()
+        return True

@@ -1,9 +1,9 @@
 """FOA: Pan's fruit-fly optimisation (Knowl.-Based Syst. 26 (2012) 69-74), D-dimensional form.
 
-Spec §2.  One swarm location ``(X_axis, Y_axis) in R^D x R^D``; per generation, fly i:
+docs/spec.md §2.  One swarm location ``(X_axis, Y_axis) in R^D x R^D``; per generation, fly i:
 
 * ``X_i = X_axis + U(-1, 1)^D``, ``Y_i = Y_axis + U(-1, 1)^D`` (osphresis; zone and step
-  range are the seed's §4.1 values: init ``U(0, 10)``, step ``[-1, 1]``);
+  range are the paper's §4.1 values: init ``U(0, 10)``, step ``[-1, 1]``);
 * ``Dist_i = sqrt(X_i^2 + Y_i^2)``, ``S_i = 1 / Dist_i`` (elementwise), ``S_i = bound(S_i)``,
   ``F_i = f(S_i)``;
 * vision: ``b = argmin F``; if ``t = 0`` or ``F_b < f*`` (strict, Pan's listing) the swarm
@@ -12,11 +12,11 @@ Spec §2.  One swarm location ``(X_axis, Y_axis) in R^D x R^D``; per generation,
 Choices, each labelled:
 
 * [INTERP] per-dimension independent steps and init zone (``step="per-dimension"``, the
-  default, reproduces the seed's FOA rows); ``step="shared"`` adds one scalar per fly to all
-  dimensions (the widely copied MATLAB template; does not match the seed).
+  default, reproduces the paper's FOA rows); ``step="shared"`` adds one scalar per fly to all
+  dimensions (the widely copied MATLAB template; does not match the paper).
 * [INTERP] Pan's FOA has no bounds: ``bound="clip"`` (default) clips S before evaluation and
-  stores the clipped S; ``bound="rule21"`` applies the seed's eq. (21) instead.  With clip
-  FOA never produces a value <= 0 (S > 0); rule21 can (spec §2, §10.4).
+  stores the clipped S; ``bound="rule21"`` applies the paper's eq. (21) instead.  With clip
+  FOA never produces a value <= 0 (S > 0); rule21 can (docs/spec.md §2, §10.4).
 * [INTERP] ``Dist = 0`` is guarded with the smallest positive float.
 * ``h`` scales the step range to ``[-h, h]`` (default 1, Pan's value); not in the paper.
 
@@ -36,9 +36,17 @@ STEPS = ("per-dimension", "shared")
 
 
 class FOA(SwarmFOA):
-    """Pan's FOA (spec §2); hyper-parameters ``bound``, ``step``, ``zone``, ``h``."""
+    """Pan's FOA (docs/spec.md §2); hyper-parameters ``bound``, ``step``, ``zone``, ``h``."""
 
     name: ClassVar[str] = "foa"
+    display_name: ClassVar[str] = "FOA"
+    description: ClassVar[str] = (
+        "Pan's fruit-fly optimisation: swarm location, smell S = 1/Dist, vision"
+    )
+    paper: ClassVar[str | None] = (
+        "W.-T. Pan, A new fruit fly optimization algorithm: taking the financial distress "
+        "model as an example, Knowledge-Based Systems 26 (2012) 69-74"
+    )
     defaults: ClassVar[dict[str, Any]] = {
         "bound": "clip",
         "step": "per-dimension",
@@ -46,8 +54,8 @@ class FOA(SwarmFOA):
         "h": 1.0,
     }
 
-    def _check_params(self, params: dict[str, Any]) -> None:
-        super()._check_params(params)
+    def check_params(self, params: dict[str, Any]) -> None:
+        super().check_params(params)
         _choice("step", params["step"], STEPS)
 
     def _shared_step(self) -> bool:

@@ -1,6 +1,6 @@
-"""HMFOA: hybrid mutation FOA, Shi et al., Math. Probl. Eng. 2020 (the seed paper), §3.
+"""HMFOA: hybrid mutation FOA, Shi et al., Math. Probl. Eng. 2020 (the paper), §3.
 
-Spec §7.  State per run: the personal bests ``Pb_1..Pb_m`` with their values and the index
+docs/spec.md §7.  State per run: the personal bests ``Pb_1..Pb_m`` with their values and the index
 ``g`` of the global best.  Parameters: ``m`` and ``T`` only (``omega`` is a schedule).
 
 * Step 1 (iteration 0): ``X_i = L + r_i * (U - L)``; ``Pb_i = X_i``; ``g = argmin``.
@@ -25,7 +25,7 @@ eqs. 19-20 are applied afterwards in fly order.
 Choices, each labelled:
 
 * [INTERP] ``rand5`` is a D-vector (a scalar would put every restart on the diagonal L->U);
-  ``rand3`` is a D-vector by default (the spec's choice; ``rand3="scalar"`` is the
+  ``rand3`` is a D-vector by default (the docs/spec.md's choice; ``rand3="scalar"`` is the
   alternative).  The paper lists "rand1, rand2, rand3, rand4 and rand6" and omits rand5.
   Measured (D = 30, m = 60, T = 1000): the two do *not* behave alike on f7 and f8.  With
   the vector, 16 of 50 Ackley runs stall near 20.9 and 18 of 20 Schaffer runs end near 5;
@@ -36,10 +36,13 @@ Choices, each labelled:
   clip guards floating-point round-off only.
 * Randomness: all uniforms an iteration needs are drawn per run at its start, in one call
   (per fly: rand1, rand2, rand4, two for r1/r2, one D-vector serving as rand3 or rand5 --
-  the two cases exclude each other -- and the D rand6 of eq. 21).  ``r1, r2`` are mapped at
+  the two cases exclude each other; a scalar rand3 uses its first entry -- and the D
+  rand6 of eq. 21).  ``r1, r2`` are mapped at
   use time, with ``g`` as it is then: ``a = floor(u1 K)``, ``b = floor(u2 (K - 1))``,
   ``b += (b >= a)`` over the ``K`` allowed indices in increasing order, so the pair is
   exactly uniform with a real-time ``g``.
+
+* ``x0`` (optional) replaces fly 1 of Step 1 (the other flies are drawn as usual).
 
 Evaluations: ``m (T + 1)``; needs ``m >= 4``.
 """
@@ -52,12 +55,13 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._bounds import check_bound, clip, rule21
-from .base import Algorithm, _choice
+from .base import Algorithm, StateField, _choice
 
 __all__ = ["HMFOA"]
 
 UPDATES = ("realtime", "generation")
-RAND3 = ("vector", "scalar")
+READINGS = ("vector", "scalar")
+RAND3 = READINGS  # (0.1 name)
 _TABLE_LIMIT = 4_000_000  # entries of the (i, g, position) -> index table (m <= 158)
 
 
@@ -86,25 +90,41 @@ def _map_allowed(pos: np.ndarray, i: Any, g: Any, m: int) -> np.ndarray:
 
 
 class HMFOA(Algorithm):
-    """HMFOA (spec §7, the seed's §3); ``update``, ``rand3``, ``bound``."""
+    """HMFOA (docs/spec.md §7, the paper's §3); ``update``, ``rand3``, ``bound``."""
 
     name: ClassVar[str] = "hmfoa"
+    display_name: ClassVar[str] = "HMFOA"
+    description: ClassVar[str] = "Hybrid mutation FOA: per-fly real-time bests, cosine schedule"
+    paper: ClassVar[str | None] = (
+        "J. Shi, Y. Mao, P. Li, G. Liu, P. Liu, X. Yang, D. Wang, Hybrid mutation fruit fly "
+        "optimization algorithm for solving the inverse kinematics of a redundant robot "
+        "manipulator, Math. Probl. Eng. 2020"
+    )
     defaults: ClassVar[dict[str, Any]] = {
         "bound": "rule21",
         "update": "realtime",
         "rand3": "vector",
     }
     min_pop_size: ClassVar[int] = 4
-    _state_keys = ("_pb", "_pbf", "_g", "_fg", "_t", "_i", "_u")
+    supports_x0: ClassVar[bool] = True
+    state_fields = (
+        StateField.array("_pb", "runs", "pop_size", "dim"),  # personal bests
+        StateField.array("_pbf", "runs", "pop_size"),  # ... and their values
+        StateField.array("_g", "runs", dtype="intp"),  # index of the global best
+        StateField.array("_fg", "runs"),  # its value
+        StateField.scalar("_t", "int"),  # 0: Step 1 pending; then the iteration, 1..T
+        StateField.scalar("_i", "int"),  # next fly of the iteration
+        StateField.array("_u", "runs", "pop_size", None, optional=True),  # the uniforms
+    )
 
-    def _check_params(self, params: dict[str, Any]) -> None:
+    def check_params(self, params: dict[str, Any]) -> None:
         params["bound"] = check_bound(params["bound"])
         _choice("update", params["update"], UPDATES)
-        _choice("rand3", params["rand3"], RAND3)
+        _choice("rand3", params["rand3"], READINGS)
 
     # -- set-up ----------------------------------------------------------------------
-    def _init_state(self) -> None:
-        R, m, D = self._R, self.pop_size, self.dim
+    def setup(self) -> None:
+        R, m, D = self.runs, self.pop_size, self.dim
         self._pb = np.zeros((R, m, D))  # personal bests
         self._pbf = np.full((R, m), np.inf)
         self._g = np.zeros(R, dtype=np.intp)  # index of the global best
@@ -112,7 +132,13 @@ class HMFOA(Algorithm):
         self._t = 0  # 0: Step 1 pending; then the iteration in progress, 1..T
         self._i = 0  # next fly of the iteration
         self._u: np.ndarray | None = None  # this iteration's uniforms, (R, m, K)
+
+    def derive(self) -> None:
+        R, m, D = self.runs, self.pop_size, self.dim
+        if self._u is not None and self._u.shape[2] != self._uniforms_per_fly():
+            raise ValueError(f"state['_u'] must have {self._uniforms_per_fly()} per fly")
         self._n3 = D if self.params["rand3"] == "vector" else 1  # width of rand3
+        self._n5 = D  # width of rand5
         self._rule21 = self.params["bound"] == "rule21"
         self._ar = np.arange(R)
         self._off = (self._ar * m).astype(np.int32 if R * m < 2**31 else np.intp)
@@ -121,12 +147,12 @@ class HMFOA(Algorithm):
         lo, up = self.lower, self.upper
         same = lo.min() == lo.max() and up.min() == up.max()
         self._box = (float(lo[0]), float(up[0])) if same else None
-
-    def load_state_dict(self, sd: dict[str, Any]) -> None:
-        super().load_state_dict(sd)
-        self._g = np.asarray(self._g, dtype=np.intp)
-        if self._u is not None:
+        if self._u is not None:  # a state restored mid-iteration
             self._derive()
+
+    def _uniforms_per_fly(self) -> int:
+        D = self.dim
+        return 5 + D + (D if self.params["bound"] == "rule21" else 0)
 
     @staticmethod
     def omega(t: int, T: int) -> float:
@@ -142,14 +168,12 @@ class HMFOA(Algorithm):
         second case is taken; the two cases exclude each other, so each fly that needs one
         of them gets a fresh vector.
         """
-        m, D = self.pop_size, self.dim
-        K = 5 + D + (D if self._rule21 else 0)
-        self._u = self._random(m, K)
+        self._u = self.random(self.pop_size, self._uniforms_per_fly())
         self._derive()
 
     def _derive(self) -> None:
         """Everything the iteration needs that does not depend on the evolving bests."""
-        m, R, D = self.pop_size, self._R, self.dim
+        m, R, D = self.pop_size, self.runs, self.dim
         u = self._u.transpose(1, 0, 2)  # (m, R, K): fly-major views
         w = self.omega(self._t, self.max_iter)
         exploit = u[..., 0] < 1.0 - w  # eq. 15: eq. 16 (X') rather than eq. 17 (X'')
@@ -161,7 +185,7 @@ class HMFOA(Algorithm):
         A[contract] = v[contract] if self._n3 == D else v[contract][:, :1]
         A[restart] = 0.0
         C = np.zeros((m, R, D))
-        C[restart] = self.lower + v[restart] * self._width
+        C[restart] = self.lower + (v[restart] if self._n5 == D else v[restart][:, :1]) * self._width
         self._A, self._C = A, C
         self._W = np.where(restart, 0.0, w)[..., None]
         self._rand6 = u[..., 5 + D :] if self._rule21 else None
@@ -183,10 +207,13 @@ class HMFOA(Algorithm):
         return np.stack([a, b], axis=1)
 
     # -- ask / tell ------------------------------------------------------------------
-    def _ask(self) -> np.ndarray:
+    def propose(self) -> np.ndarray:
         if self._t == 0:  # Step 1
-            u = self._random(self.pop_size, self.dim)
-            return clip(self.lower + u * self._width, self.lower, self.upper)  # round-off
+            u = self.random(self.pop_size, self.dim)
+            X = clip(self.lower + u * self._width, self.lower, self.upper)  # round-off
+            if self.x0 is not None:
+                X[:, 0] = self.x0
+            return X
         if self._u is None:
             self._start_iteration()
         if self.params["update"] == "generation":
@@ -227,14 +254,14 @@ class HMFOA(Algorithm):
         m = self.pop_size
         return np.stack([self._fly(i) for i in range(m)], axis=1)
 
-    def _tell(self, X: np.ndarray, F: np.ndarray) -> None:
-        if self._t == 0:  # Step 1
+    def observe(self, X: np.ndarray, F: np.ndarray) -> bool:
+        if self._t == 0:  # Step 1 (the initialisation)
             self._pb[:] = X
             self._pbf[:] = F
             self._g = F.argmin(axis=1)
             self._fg = F[self._ar, self._g]
             self._t = 1
-            return
+            return False
         if self.params["update"] == "generation":
             for i in range(self.pop_size):
                 self._update(i, X[:, i], F[:, i])
@@ -242,11 +269,12 @@ class HMFOA(Algorithm):
         else:
             self._update(self._i, X[:, 0], F[:, 0])
             self._i += 1
-        if self._i == self.pop_size:  # Step 5: the iteration is complete
-            self.nit += 1
-            self._t += 1
-            self._i = 0
-            self._u = None
+        if self._i < self.pop_size:
+            return False
+        self._t += 1  # Step 5: the iteration is complete
+        self._i = 0
+        self._u = None
+        return True
 
     def _update(self, i: int, x: np.ndarray, f: np.ndarray) -> None:
         """Eqs. 19-20 for fly i in every run."""

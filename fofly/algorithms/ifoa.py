@@ -1,6 +1,6 @@
 """IFOA: Wang, Shi, Liu, Expert Syst. Appl. 42(9) (2015) 4310-4323.  [RECON, low confidence]
 
-Spec §5.  The original paper was not available; the only description is the seed's: "50 %
+docs/spec.md §5.  The original paper was not available; the only description is the paper's: "50 %
 of the individuals in a swarm fly toward the local optimal solution, and the others fly
 randomly; the perturbation amplification factor omega is 0.3".
 
@@ -14,8 +14,8 @@ generation-synchronous strict vision, bound rule), except the osphresis step:
 
 [INTERP] ``omega`` is read as a factor on the ordinary step, so the step half-width ``h``
 (default 1) scales both kinds of fly.  With ``h = 1`` this reconstruction drifts *slower*
-than FOA and does not reproduce the seed's IFOA row (f1 ~ 6e-4 vs the seed's 1.4e-4); the
-seed's magnitudes need roughly ``h = 2`` (spec §5, §10.5).  Either choice is a
+than FOA and does not reproduce the paper's IFOA row (f1 ~ 6e-4 vs the paper's 1.4e-4); the
+paper's magnitudes need roughly ``h = 2`` (docs/spec.md §5, §10.5).  Either choice is a
 reconstruction.
 
 Evaluations: ``m (T + 1)``.
@@ -33,9 +33,17 @@ __all__ = ["IFOA"]
 
 
 class IFOA(SwarmFOA):
-    """IFOA, reconstructed (spec §5); ``omega``, ``local``, ``h``, ``bound``, ``zone``."""
+    """IFOA, reconstructed (docs/spec.md §5); ``omega``, ``local``, ``h``, ``bound``, ``zone``."""
 
     name: ClassVar[str] = "ifoa"
+    display_name: ClassVar[str] = "IFOA"
+    description: ClassVar[str] = (
+        "Improved FOA: half the flies search near the swarm (reconstructed)"
+    )
+    paper: ClassVar[str | None] = (
+        "L. Wang, Y. Shi, S. Liu, An improved fruit fly optimization algorithm and its "
+        "application to joint replenishment problems, Expert Syst. Appl. 42(9) (2015) 4310-4323"
+    )
     defaults: ClassVar[dict[str, Any]] = {
         "bound": "clip",
         "omega": 0.3,
@@ -44,8 +52,8 @@ class IFOA(SwarmFOA):
         "h": 1.0,
     }
 
-    def _check_params(self, params: dict[str, Any]) -> None:
-        super()._check_params(params)
+    def check_params(self, params: dict[str, Any]) -> None:
+        super().check_params(params)
         params["omega"] = _check_positive("omega", params["omega"])
         local = params["local"]
         if isinstance(local, bool) or not isinstance(local, (int, float)) or not 0 <= local <= 1:

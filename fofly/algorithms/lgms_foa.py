@@ -1,7 +1,7 @@
 """LGMS-FOA: Shan, Cao, Dong, Math. Probl. Eng. 2013, Article ID 108768.
 
-Spec §3.  "Linear generation mechanism of candidate solution": the decision vector is the
-fly's position itself (``S = X``), no Y axis, no distance.  Parameters (seed §4.1):
+docs/spec.md §3.  "Linear generation mechanism of candidate solution": the decision vector is the
+fly's position itself (``S = X``), no Y axis, no distance.  Parameters (the paper's §4.1):
 ``omega0 = 1``, ``alpha = 0.95``, ``n = 0.005``.
 
 * Initialisation: ``X_axis = n * (L + (U - L) * r)``, ``r ~ U(0, 1)^D``; with
@@ -13,9 +13,9 @@ fly's position itself (``S = X``), no Y axis, no distance.  Parameters (seed §4
 Choices, each labelled:
 
 * [NUM] the exponent of alpha is the iteration index t (LGMSFOA.m uses the evaluation count,
-  which collapses omega after one generation and does not match the seed).
+  which collapses omega after one generation and does not match the paper).
 * [NUM] ``start="incumbent"`` keeps the near-origin start as the incumbent and reproduces the
-  seed's numbers; ``start="best-fly"`` is LGMSFOA.m's: the start point is not evaluated and
+  paper's numbers; ``start="best-fly"`` is LGMSFOA.m's: the start point is not evaluated and
   the swarm jumps unconditionally to the best fly of generation 0 [INTERP: no evaluation of
   the start point, so that mode costs ``m (T + 1)``].
 * [INTERP] per-dimension ``r`` (LGMSFOA.m draws one scalar).
@@ -35,7 +35,7 @@ import numpy as np
 
 from ._bounds import check_bound, clip, rule21
 from ._swarm import _check_positive
-from .base import Algorithm, _choice
+from .base import Algorithm, StateField, _choice
 
 __all__ = ["LGMSFOA", "STARTS", "IncumbentSwarm"]
 
@@ -51,9 +51,15 @@ class IncumbentSwarm(Algorithm):
     """
 
     _scale_param: ClassVar[str] = "n"
-    _state_keys = ("_xa", "_fstar", "_gen", "_phase")
+    supports_x0: ClassVar[bool] = True
+    state_fields = (
+        StateField.array("_xa", "runs", "dim"),  # X_axis, the incumbent
+        StateField.array("_fstar", "runs"),  # f*
+        StateField.scalar("_gen", "int"),  # -1: the start point is asked next; then 0..T
+        StateField.scalar("_phase", "str", choices=("start", "flies", "average")),
+    )
 
-    def _check_params(self, params: dict[str, Any]) -> None:
+    def check_params(self, params: dict[str, Any]) -> None:
         params["bound"] = check_bound(params["bound"])
         _choice("start", params["start"], STARTS)
         params[self._scale_param] = _check_positive(self._scale_param, params[self._scale_param])
@@ -62,11 +68,11 @@ class IncumbentSwarm(Algorithm):
     def _omega(self, t: int) -> float:
         raise NotImplementedError
 
-    def _init_state(self) -> None:
+    def setup(self) -> None:
         incumbent = self.params["start"] == "incumbent"
-        self._init_tells = self._init_tells_for(incumbent)
-        self._xa = np.zeros((self._R, self.dim))
-        self._fstar = np.full(self._R, np.inf)
+        self.init_tells = self._init_tells_for(incumbent)
+        self._xa = np.zeros((self.runs, self.dim))
+        self._fstar = np.full(self.runs, np.inf)
         # _gen = -1: the start point is asked next; then generations 0..T
         self._gen = -1
         self._phase = "start"
@@ -80,9 +86,11 @@ class IncumbentSwarm(Algorithm):
         return rule21(X, self.lower, self.upper, u.reshape(X.shape))
 
     def _start_point(self) -> np.ndarray:
-        """``X_axis = scale * (L + (U - L) * r)``, bounded: shape (R, D)."""
+        """``X_axis = scale * (L + (U - L) * r)``, bounded: shape (R, D); or ``x0`` if given."""
+        if self.x0 is not None:
+            return self.x0.copy()
         D = self.dim
-        u = self._random(2 * D if self.params["bound"] == "rule21" else D)
+        u = self.random(2 * D if self.params["bound"] == "rule21" else D)
         X = self.params[self._scale_param] * (self.lower + (self.upper - self.lower) * u[:, :D])
         return self._bound(X, u[:, D:] if u.shape[1] > D else None)
 
@@ -90,15 +98,15 @@ class IncumbentSwarm(Algorithm):
         """Generation ``self._gen``: k flies ``bound(X_axis + omega_t (L + (U - L) r))``."""
         D = self.dim
         rule = self.params["bound"] == "rule21"
-        u = self._random(2 * k * D if rule else k * D)
-        r = u[:, : k * D].reshape(self._R, k, D)
+        u = self.random(2 * k * D if rule else k * D)
+        r = u[:, : k * D].reshape(self.runs, k, D)
         r *= self.upper - self.lower
         r += self.lower
         r *= self._omega(self._gen)
         r += self._xa[:, None, :]
         return self._bound(r, u[:, k * D :] if rule else None)
 
-    def _ask(self) -> np.ndarray:
+    def propose(self) -> np.ndarray:
         if self._phase == "start":
             self._xa = self._start_point()
             if self.params["start"] == "incumbent":
@@ -108,35 +116,42 @@ class IncumbentSwarm(Algorithm):
 
     def _accept(self, X: np.ndarray, F: np.ndarray) -> None:
         """Vision: move to the best of ``X`` (R, n, D) if it is strictly better than f*."""
-        r = np.arange(self._R)
+        r = np.arange(self.runs)
         b = F.argmin(axis=1)
         fb = F[r, b]
         if self._gen == 0 and self.params["start"] == "best-fly":
-            move = np.ones(self._R, dtype=bool)
+            move = np.ones(self.runs, dtype=bool)
         else:
             move = fb < self._fstar
         self._xa[move] = X[move, b[move]]
         self._fstar[move] = fb[move]
 
     def _end_generation(self) -> None:
-        if self._gen > 0:
-            self.nit += 1
-        self._gen += 1
+        self._gen += 1  # generation 0 ends the initialisation; each later one an iteration
         self._phase = "flies"
 
-    def _tell(self, X: np.ndarray, F: np.ndarray) -> None:
-        if self._phase == "start":  # the incumbent start point
+    def observe(self, X: np.ndarray, F: np.ndarray) -> bool:
+        if self._phase == "start":  # the incumbent start point (part of the initialisation)
             self._fstar = F[:, 0].copy()
             self._phase, self._gen = "flies", 0
-            return
+            return False
         self._accept(X, F)
         self._end_generation()
+        return True
 
 
 class LGMSFOA(IncumbentSwarm):
-    """LGMS-FOA (spec §3); ``omega0``, ``alpha``, ``n``, ``bound``, ``start``."""
+    """LGMS-FOA (docs/spec.md §3); ``omega0``, ``alpha``, ``n``, ``bound``, ``start``."""
 
     name: ClassVar[str] = "lgms-foa"
+    display_name: ClassVar[str] = "LGMS-FOA"
+    description: ClassVar[str] = (
+        "FOA with a linear generation mechanism: S = X, step omega0 alpha^t"
+    )
+    paper: ClassVar[str | None] = (
+        "D. Shan, G. Cao, H. Dong, LGMS-FOA: an improved fruit fly optimization algorithm for "
+        "solving optimization problems, Math. Probl. Eng. 2013, Article ID 108768"
+    )
     defaults: ClassVar[dict[str, Any]] = {
         "omega0": 1.0,
         "alpha": 0.95,
@@ -145,8 +160,8 @@ class LGMSFOA(IncumbentSwarm):
         "start": "incumbent",
     }
 
-    def _check_params(self, params: dict[str, Any]) -> None:
-        super()._check_params(params)
+    def check_params(self, params: dict[str, Any]) -> None:
+        super().check_params(params)
         params["alpha"] = _check_positive("alpha", params["alpha"])
         if params["alpha"] >= 1:
             raise ValueError(f"alpha must be in (0, 1) (a decay), got {params['alpha']!r}")

@@ -1,19 +1,20 @@
 """scipy's ``differential_evolution`` as an ask/tell baseline (``scipy-de``).
 
-The solver is scipy's own (:func:`scipy.optimize.differential_evolution`, not a
-re-implementation), run with the settings of a fair baseline:
+The solver is scipy's own (:class:`scipy.optimize` ``DifferentialEvolutionSolver``, the
+engine of :func:`scipy.optimize.differential_evolution`, not a re-implementation), run with
+the settings of a fair baseline:
 
 * ``vectorized=True, updating="deferred"``: each generation's trial population is one
   objective call, which this class hands out as one ``ask()``;
 * the population is exactly ``pop_size`` (an ``init`` array: scipy's own Latin hypercube
   :class:`scipy.stats.qmc.LatinHypercube`, seeded from the run's generator, or uniform
   points drawn from it) and ``maxiter = max_iter``, so a run costs ``pop_size (max_iter + 1)``
-  evaluations, the FOA budget (spec §9);
+  evaluations, the FOA budget (docs/spec.md §9);
 * ``tol = atol = 0`` (no early convergence stop; scipy still stops if every energy of the
   population is identical), ``polish=False`` unless asked, scipy's defaults for
   ``strategy``, ``mutation`` and ``recombination``;
 * scipy is seeded with the run's generator (``rng=``), so batched runs equal the same
-  seeds run one at a time.
+  seeds run one at a time; ``x0`` is scipy's (it replaces the first population member).
 
 **Inversion of control.**  scipy calls its objective; fofly's algorithms are called.  Each
 run's solver lives in a daemon worker thread whose objective posts its population and
@@ -26,15 +27,22 @@ object is garbage-collected) stops the workers.
 * [INTERP] scipy's scaling ``0.5 (L + U) + (t - 0.5) |U - L|`` can step outside the box by
   one rounding error; asked candidates are clipped to the box (scipy is told the value of
   the clipped point).
+* [INTERP] A fitness of ``+inf`` is told to scipy as the largest float64: scipy re-evaluates
+  a population whose energies are *all* inf at every generation, which would double the
+  evaluations and the generation count.  The order of the values is unchanged; fofly's own
+  ``best_f`` stays inf.
 * With ``polish=True`` the L-BFGS-B calls (one point each) are asked as ``n = 1``.  When
   runs need different ``n`` (a run polishing, a run finished), shorter requests are padded
   by repeating their last point (a finished run: its best point); the padding is evaluated
   by the env but not counted in ``nfev``.  ``nit`` counts DE generations; ``stop`` turns
   true when every run's solver has returned; ``results`` holds scipy's
-  ``OptimizeResult`` of each run.
-* ``state_dict()`` holds the generators' initial states and every fitness array told so
-  far (plain arrays, no pickle); ``load_state_dict()`` replays them into fresh solvers,
-  which is deterministic, and checks that the replay reproduces the saved generator state.
+  ``OptimizeResult`` of each run (``None`` for a run that had finished before a load).
+
+**Checkpoints** hold a restart point per run, recorded at the start of every generation:
+the solver's population (in scipy's unit cube) and energies, its sample-index permutation,
+its evaluation counter and the generator state, plus the fitness told since (at most one
+generation, or the polish calls).  A load starts fresh solvers at those points, so the
+state does not grow with the run and nothing is replayed beyond the current generation.
 """
 
 from __future__ import annotations
@@ -45,7 +53,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from .base import Algorithm, _choice
+from .base import Algorithm, CheckpointError, StateField, _choice
 
 __all__ = ["ScipyDE"]
 
@@ -68,8 +76,34 @@ INITS = ("latinhypercube", "random")
 _JOIN_TIMEOUT = 5.0
 
 
+_FMAX = np.finfo(np.float64).max
+
+
 class _Abort(BaseException):
     """Raised inside a worker's objective to unwind scipy when the run is closed."""
+
+
+def _solver_class() -> type:
+    """scipy's solver, recording a restart point at the start of every generation."""
+    from scipy.optimize._differentialevolution import DifferentialEvolutionSolver
+
+    class _Solver(DifferentialEvolutionSolver):
+        channel: _Channel
+        generation = 0  # generations started
+
+        def __next__(self) -> Any:
+            self.channel.snapshot = (
+                self.generation,
+                self.random_number_generator.bit_generator.state,
+                self.population.copy(),
+                self.population_energies.copy(),
+                self._random_population_index.copy(),
+                int(self._nfev),
+            )
+            self.generation += 1
+            return super().__next__()
+
+    return _Solver
 
 
 class _Channel:
@@ -77,16 +111,19 @@ class _Channel:
 
     Two locks used as binary semaphores (cheaper than ``threading.Event``): the worker
     releases ``req`` when a request (or the end) is ready, the main thread releases
-    ``resp`` when the response is ready.
+    ``resp`` when the response is ready.  ``replay`` holds responses the worker answers
+    itself (those told since the restart point of a loaded state).
     """
 
-    def __init__(self) -> None:
+    def __init__(self, replay: list[np.ndarray]) -> None:
         self.req = threading.Lock()
         self.resp = threading.Lock()
         self.req.acquire()
         self.resp.acquire()
         self.request: np.ndarray | None = None  # (S, dim)
         self.response: np.ndarray | None = None  # (S,)
+        self.replay = [np.asarray(r, dtype=np.float64) for r in replay]
+        self.snapshot: tuple | None = None  # the latest restart point
         self.abort = False
         self.done = False
         self.error: BaseException | None = None
@@ -95,6 +132,8 @@ class _Channel:
 
     def objective(self, x: np.ndarray) -> np.ndarray:
         """scipy's vectorised objective: ``x`` of shape (dim, S) -> (S,)."""
+        if self.replay:
+            return self.replay.pop(0)
         self.request = np.array(x.T, dtype=np.float64)
         self.req.release()
         self.resp.acquire()
@@ -102,11 +141,20 @@ class _Channel:
             raise _Abort
         return self.response
 
-    def run(self, bounds: list[tuple[float, float]], kwargs: dict[str, Any]) -> None:
-        from scipy.optimize import differential_evolution
-
+    def run(self, kwargs: dict[str, Any], restart: tuple | None) -> None:
         try:
-            self.result = differential_evolution(self.objective, bounds, **kwargs)
+            with _solver_class()(self.objective, **kwargs) as solver:
+                solver.channel = self
+                if restart is not None:
+                    gen, pop, energies, index, nfev = restart
+                    solver.generation = gen
+                    solver.population = pop
+                    solver.population_energies = energies
+                    solver._random_population_index = index
+                    solver._nfev = nfev
+                self.result = solver.solve()
+                if restart is not None:
+                    self.result.nit += restart[0]
         except _Abort:
             pass
         except BaseException as exc:  # surfaced by the main thread
@@ -143,6 +191,12 @@ class ScipyDE(Algorithm):
     """
 
     name: ClassVar[str] = "scipy-de"
+    display_name: ClassVar[str] = "scipy-DE"
+    description: ClassVar[str] = "scipy's differential_evolution (the real solver) as the baseline"
+    paper: ClassVar[str | None] = (
+        "R. Storn, K. Price, Differential evolution - a simple and efficient heuristic for "
+        "global optimization over continuous spaces, J. Global Optim. 11 (1997) 341-359"
+    )
     defaults: ClassVar[dict[str, Any]] = {
         "strategy": "best1bin",
         "mutation": (0.5, 1.0),
@@ -153,9 +207,23 @@ class ScipyDE(Algorithm):
         "atol": 0.0,
     }
     min_pop_size: ClassVar[int] = 5  # scipy needs more than 4 members
-    _state_keys = ("_rng0", "_told")
+    supports_x0: ClassVar[bool] = True
+    state_fields = (
+        StateField.scalar("_rng0", "plain"),  # the generators' initial states
+        StateField.array("_gens", "runs", dtype="int64"),  # DE generations told per run
+        StateField.array("_calls", "runs", dtype="int64"),  # objective calls answered
+        StateField.array("_done", "runs", dtype="bool"),  # the run's solver has returned
+        # the restart point of each run (the start of its current generation)
+        StateField.array("_snap_gen", "runs", dtype="int64"),  # -1: restart from scratch
+        StateField.scalar("_snap_rng", "plain"),
+        StateField.array("_snap_pop", "runs", "pop_size", "dim"),
+        StateField.array("_snap_energy", "runs", "pop_size"),
+        StateField.array("_snap_index", "runs", "pop_size", dtype="int64"),
+        StateField.array("_snap_nfev", "runs", dtype="int64"),
+        StateField.scalar("_since", "plain"),  # per run: the fitness told since
+    )
 
-    def _check_params(self, params: dict[str, Any]) -> None:
+    def check_params(self, params: dict[str, Any]) -> None:
         _choice("strategy", params["strategy"], STRATEGIES)
         _choice("init", params["init"], INITS)
         mut = params["mutation"]
@@ -186,15 +254,54 @@ class ScipyDE(Algorithm):
             params[key] = float(v)
 
     # -- workers -----------------------------------------------------------------------
-    def _init_state(self) -> None:
-        self._rng0 = [g.bit_generator.state for g in self._rngs]
-        self._told: list[np.ndarray] = []  # every fitness array told, for replay
-        self._gens = np.zeros(self._R, dtype=np.int64)  # DE generations told per run
-        self._calls = np.zeros(self._R, dtype=np.int64)  # objective calls answered per run
+    def setup(self) -> None:
+        R, m, D = self.runs, self.pop_size, self.dim
+        self._rng0 = [g.bit_generator.state for g in self.rngs]
+        self._gens = np.zeros(R, dtype=np.int64)
+        self._calls = np.zeros(R, dtype=np.int64)
+        self._done = np.zeros(R, dtype=bool)
+        self._snap_gen = np.full(R, -1, dtype=np.int64)
+        self._snap_rng: list[Any] = [None] * R
+        self._snap_pop = np.zeros((R, m, D))
+        self._snap_energy = np.zeros((R, m))
+        self._snap_index = np.zeros((R, m), dtype=np.int64)
+        self._snap_nfev = np.zeros(R, dtype=np.int64)
+        self._since: list[list[np.ndarray]] = [[] for _ in range(R)]
         self._channels: list[_Channel] = []
-        self._sizes = np.zeros(self._R, dtype=np.int64)  # n requested per run (0: done)
         self._finalizer: Any = None
-        self.results: list[Any] = [None] * self._R
+        self.results: list[Any] = [None] * R
+
+    def derive(self) -> None:
+        """After a load: stop any running workers and start fresh ones at the restart points.
+
+        The restarted solvers must reach the saved generator states (and the pending ask,
+        if any), else the load is refused.  A fresh instance starts its workers lazily.
+        """
+        if getattr(self, "_finalizer", None) is not None:
+            self._finalizer()
+        self._channels, self._finalizer = [], None
+        self._closed = False
+        self._sizes = np.zeros(self.runs, dtype=np.int64)  # n requested per run (0: done)
+        if len(self._rng0) != self.runs or len(self._snap_rng) != self.runs:
+            raise CheckpointError("state['_rng0'] and state['_snap_rng'] need one entry per run")
+        if len(self._since) != self.runs:
+            raise CheckpointError("state['_since'] needs one list per run")
+        for r, s in enumerate([*self._rng0, *self._snap_rng]):
+            if s is None and r >= self.runs:
+                continue
+            try:
+                type(self.rngs[0].bit_generator)().state = s
+            except (TypeError, ValueError, KeyError) as exc:
+                raise CheckpointError(
+                    f"scipy-de: a saved generator state is not valid: {exc}"
+                ) from None
+        if getattr(self, "results", None) is None or len(self.results) != self.runs:
+            self.results = [None] * self.runs
+        if self._ntold > 0 or self._pending is not None:  # a loaded state: restart now
+            self._ensure_started(check=True)
+            if self._pending is not None and not np.array_equal(self.propose(), self._pending):
+                self.close()
+                raise CheckpointError("the restored solvers did not reproduce the pending ask")
 
     def _initial_population(self, g: np.random.Generator) -> np.ndarray:
         n, D = self.pop_size, self.dim
@@ -209,31 +316,63 @@ class ScipyDE(Algorithm):
             u = g.random((n, D))
         return np.clip(self.lower + u * (self.upper - self.lower), self.lower, self.upper)
 
-    def _start(self) -> None:
+    def _ensure_started(self, check: bool) -> None:
+        """Start the workers of the unfinished runs (from scratch or their restart points).
+
+        ``check``: the run had advanced (a loaded state); the restarted solvers must reach
+        the saved generator states.
+        """
+        if self._channels:
+            return
         bounds = list(zip(self.lower.tolist(), self.upper.tolist(), strict=True))
         p = self.params
-        self._channels = [_Channel() for _ in range(self._R)]
+        target = [g.bit_generator.state for g in self.rngs]
+        self._channels = [_Channel(self._since[r]) for r in range(self.runs)]
         self._finalizer = weakref.finalize(self, _shutdown, self._channels)
-        for r, (ch, g) in enumerate(zip(self._channels, self._rngs, strict=True)):
+        for r, (ch, g) in enumerate(zip(self._channels, self.rngs, strict=True)):
+            if self._done[r]:
+                ch.done = True
+                continue
+            scratch = self._snap_gen[r] < 0
+            g.bit_generator.state = self._rng0[r] if scratch else self._snap_rng[r]
+            init = (
+                self._initial_population(g) if scratch else np.tile(self.lower, (self.pop_size, 1))
+            )
+            restart = None
+            if not scratch:
+                restart = (
+                    int(self._snap_gen[r]),
+                    self._snap_pop[r].copy(),
+                    self._snap_energy[r].copy(),
+                    self._snap_index[r].astype(np.intp),
+                    int(self._snap_nfev[r]),
+                )
             kwargs = {
+                "bounds": bounds,
                 "strategy": p["strategy"],
-                "maxiter": self.max_iter,
+                "maxiter": self.max_iter - (0 if scratch else int(self._snap_gen[r])),
                 "tol": p["tol"],
                 "atol": p["atol"],
                 "mutation": p["mutation"],
                 "recombination": p["recombination"],
                 "rng": g,
                 "polish": p["polish"],
-                "init": self._initial_population(g),
+                "init": init,
                 "updating": "deferred",
                 "vectorized": True,
                 "disp": False,
+                "x0": None if (self.x0 is None or not scratch) else self.x0[r],
             }
             ch.thread = threading.Thread(
-                target=ch.run, args=(bounds, kwargs), name=f"fofly-scipy-de-{r}", daemon=True
+                target=ch.run, args=(kwargs, restart), name=f"fofly-scipy-de-{r}", daemon=True
             )
             ch.thread.start()
             self._collect(r)
+            if check and g.bit_generator.state != target[r]:
+                self.close()
+                raise CheckpointError(
+                    f"run {r}: the restored solver did not reach the saved generator state"
+                )
 
     def _collect(self, r: int) -> None:
         """Wait for run r's next request; record its size (0 once the solver returned)."""
@@ -245,43 +384,55 @@ class ScipyDE(Algorithm):
             raise RuntimeError(
                 f"scipy's differential_evolution failed in run {r}: {type(err).__name__}: {err}"
             ) from err
+        if ch.snapshot is not None:  # a new generation started: its start is the restart point
+            gen, rng, pop, energy, index, nfev = ch.snapshot
+            ch.snapshot = None
+            self._snap_gen[r] = gen
+            self._snap_rng[r] = rng
+            self._snap_pop[r] = pop
+            self._snap_energy[r] = energy
+            self._snap_index[r] = index
+            self._snap_nfev[r] = nfev
+            self._since[r] = []
         if ch.done:
             self._sizes[r] = 0
+            self._done[r] = True
             self.results[r] = ch.result
         else:
             self._sizes[r] = ch.request.shape[0]
 
     def close(self) -> None:
-        """Stop the worker threads (the run cannot continue afterwards)."""
+        """Stop the worker threads (a run with a saved state can be loaded and continued)."""
         if self._finalizer is not None:
             self._finalizer()
+        self._closed = True
         self._sizes[:] = 0
 
     @property
     def stop(self) -> bool:
         """True once every run's solver has returned (after ``max_iter`` generations)."""
-        return bool(self._channels) and not self._sizes.any()
+        return self._closed or bool(self._done.all())
 
     # -- ask / tell --------------------------------------------------------------------
-    def _ask(self) -> np.ndarray:
-        if not self._channels:
-            self._start()
+    def propose(self) -> np.ndarray:
+        self._ensure_started(check=self._ntold > 0)
         n = int(self._sizes.max())
-        X = np.empty((self._R, n, self.dim))
+        X = np.empty((self.runs, n, self.dim))
         for r, ch in enumerate(self._channels):
             k = int(self._sizes[r])
             if k:
                 X[r, :k] = ch.request
                 X[r, k:] = ch.request[-1]
             else:  # finished: re-ask its best point (padding, not counted)
-                X[r] = self._best_x[r]
+                X[r] = self.run_best_x[r]
         return np.clip(X, self.lower, self.upper, out=X)
 
-    def _tell(self, X: np.ndarray, F: np.ndarray) -> None:
+    def observe(self, X: np.ndarray, F: np.ndarray) -> bool:
         n = X.shape[1]
-        self._told.append(np.array(F, dtype=np.float64))
         self._nfev -= n - self._sizes  # padding is not counted
+        before = int(self._gens.max())
         self._deliver(F)
+        return int(self._gens.max()) > before
 
     def _deliver(self, F: np.ndarray) -> None:
         """Hand each running solver its fitness, then wait for its next request."""
@@ -292,30 +443,7 @@ class ScipyDE(Algorithm):
             if k == self.pop_size and self._calls[r] > 0:  # a generation, not the initial one
                 self._gens[r] += 1
             self._calls[r] += 1
-            ch.reply(np.array(F[r, :k]))
+            response = np.minimum(F[r, :k], _FMAX)  # +inf -> the largest float (docstring)
+            self._since[r].append(response)
+            ch.reply(response)
             self._collect(r)
-        self.nit = int(self._gens.max())
-
-    # -- checkpointing -------------------------------------------------------------------
-    def load_state_dict(self, sd: dict[str, Any]) -> None:
-        self.close()
-        super().load_state_dict(sd)
-        target = [g.bit_generator.state for g in self._rngs]
-        told = self._told
-        for g, s in zip(self._rngs, self._rng0, strict=True):
-            g.bit_generator.state = s
-        self._told, self._channels, self._finalizer = [], [], None
-        self._gens = np.zeros(self._R, dtype=np.int64)
-        self._calls = np.zeros(self._R, dtype=np.int64)
-        self._sizes = np.zeros(self._R, dtype=np.int64)
-        self.results = [None] * self._R
-        pending = self._pending
-        if told or pending is not None:
-            self._start()
-        for F in told:
-            self._told.append(np.array(F, dtype=np.float64))
-            self._deliver(np.asarray(F))
-        if [g.bit_generator.state for g in self._rngs] != target:
-            raise ValueError("replaying the state_dict did not reproduce its generator state")
-        if pending is not None and not np.array_equal(self._ask(), pending):
-            raise ValueError("replaying the state_dict did not reproduce its pending ask")

@@ -13,12 +13,16 @@ A :class:`Problem` is a box-constrained minimisation problem ``min f(x), lower <
 * :class:`ProblemVectorEnv` is the ``vector_entry_point`` of every registered problem: one
   problem instance evaluates the actions of all sub-envs in one batched call.
 
-Subclasses implement :meth:`Problem._fitness` on validated float64 input.
+Subclasses implement the public hook :meth:`Problem.fitness` on validated float64 input
+(0.1's ``_fitness`` still works, with a ``DeprecationWarning``); a plain function becomes a
+problem with :meth:`Problem.from_function`.
 """
 
 from __future__ import annotations
 
 import math
+import warnings
+from collections.abc import Callable
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -27,7 +31,9 @@ from gymnasium import spaces
 from gymnasium.vector import VectorEnv
 from gymnasium.vector.utils import batch_space
 
-__all__ = ["Problem", "ProblemVectorEnv", "is_torch"]
+from ..errors import ArgumentTypeError, ArgumentValueError
+
+__all__ = ["FunctionProblem", "Problem", "ProblemVectorEnv", "is_torch"]
 
 
 def is_torch(x: Any) -> bool:
@@ -121,9 +127,47 @@ class Problem(gym.Env):
         """Best fitness since the last ``reset()`` (``inf`` before any)."""
         return self._best_f
 
-    def _fitness(self, X: Any) -> Any:
-        """Fitness of validated float64 ``X`` of shape ``(..., dim)``, same library."""
+    def __init_subclass__(cls, **kwargs: Any) -> None:
+        super().__init_subclass__(**kwargs)
+        if "_fitness" in cls.__dict__ and "fitness" not in cls.__dict__:
+            warnings.warn(
+                f"{cls.__qualname__} implements fofly 0.1's private _fitness; rename it to "
+                "the public hook fitness(X)",
+                DeprecationWarning,
+                stacklevel=2,
+            )
+
+    def fitness(self, X: Any) -> Any:
+        """The hook a subclass implements: fitness of ``X``, shape ``(..., dim)`` -> ``(...)``.
+
+        ``X`` is already validated: float64, the right last axis, finite and inside the box;
+        numpy, or a torch tensor (then return a float64 tensor on the same device).
+        :meth:`evaluate` calls it and does the book-keeping.
+        """
+        if type(self)._fitness is not Problem._fitness:
+            return self._fitness(X)
+        raise NotImplementedError(f"{type(self).__name__} must implement fitness(X)")
+
+    def _fitness(self, X: Any) -> Any:  # 0.1's hook (deprecated): fitness() calls overrides
         raise NotImplementedError
+
+    @staticmethod
+    def from_function(
+        f: Callable[[Any], Any],
+        bounds: Any,
+        *,
+        vectorize: bool = True,
+        optimum: float | None = None,
+        name: str | None = None,
+    ) -> FunctionProblem:
+        """A problem (kind ``"custom"``) minimising the plain function ``f`` over ``bounds``.
+
+        ``bounds`` is ``(lower, upper)`` (two sequences of length ``dim``).  With
+        ``vectorize=True`` (the default) ``f`` takes a batch ``X`` of shape ``(..., dim)``
+        and returns ``(...)``; with ``vectorize=False`` it takes one point ``(dim,)`` and
+        returns a number, and is called once per point.  ``f`` gets numpy float64 input.
+        """
+        return FunctionProblem(f, bounds, vectorize=vectorize, optimum=optimum, name=name)
 
     def evaluate(self, X: Any) -> Any:
         """Fitness of every candidate in ``X`` (shape ``(..., dim)``) in one vectorised call.
@@ -133,7 +177,7 @@ class Problem(gym.Env):
         for a wrong last axis, non-numeric or non-finite input, or candidates outside the box.
         """
         X = self._validate(X)
-        F = self._fitness(X)
+        F = self.fitness(X)
         self._record(X, F)
         return F
 
@@ -249,6 +293,63 @@ class Problem(gym.Env):
 
     def __repr__(self) -> str:
         return f"<{type(self).__name__} {self.name} dim={self.dim}>"
+
+
+class FunctionProblem(Problem):
+    """A plain function as a problem (see :meth:`Problem.from_function`); kind ``"custom"``."""
+
+    kind: ClassVar[str] = "custom"
+
+    def __init__(
+        self,
+        f: Callable[[Any], Any],
+        bounds: Any,
+        *,
+        vectorize: bool = True,
+        optimum: float | None = None,
+        name: str | None = None,
+    ) -> None:
+        if not callable(f):
+            raise ArgumentTypeError(f"f must be callable, got {type(f).__name__}")
+        if not isinstance(vectorize, bool):
+            raise ArgumentTypeError(f"vectorize must be True or False, got {vectorize!r}")
+        try:
+            lower, upper = bounds
+        except (TypeError, ValueError):
+            raise ArgumentTypeError("bounds must be a pair (lower, upper)") from None
+        super().__init__(
+            lower, upper, optimum=optimum, name=name or getattr(f, "__name__", "function")
+        )
+        self.function = f
+        self.vectorize = vectorize
+
+    def fitness(self, X: Any) -> Any:
+        if is_torch(X):
+            X = X.cpu().numpy()
+        if self.vectorize:
+            F = np.asarray(self.function(X))
+        else:
+            rows = X.reshape(-1, self.dim)
+            F = np.array([_number(self.function(x)) for x in rows]).reshape(X.shape[:-1])
+        if F.dtype.kind not in "fiu":
+            raise ArgumentValueError(
+                f"{self.name}: f must return real numbers, got dtype {F.dtype}"
+            )
+        if F.shape != X.shape[:-1]:
+            raise ArgumentValueError(
+                f"{self.name}: f returned shape {F.shape} for X of shape {X.shape}; a vectorised "
+                f"f maps (..., dim) to (...) (pass vectorize=False for f(x) of one point)"
+            )
+        return F.astype(np.float64, copy=False)
+
+
+def _number(v: Any) -> Any:
+    a = np.asarray(v)
+    if a.ndim != 0:
+        raise ArgumentValueError(
+            f"f must return one number per point (vectorize=False), got shape {a.shape}"
+        )
+    return a.item() if a.dtype.kind in "fiu" else a
 
 
 class ProblemVectorEnv(VectorEnv):

@@ -154,7 +154,7 @@ class BenchmarkFunction(Problem):
         """The minimiser (``optimum == evaluate(x_opt)``)."""
         return np.full(self.dim, self.definition.argmin)
 
-    def _fitness(self, X: Any) -> Any:
+    def fitness(self, X: Any) -> Any:
         return self.definition.formula(X, _namespace(X))
 
 
@@ -239,7 +239,7 @@ class ShiftedFunction(BenchmarkFunction):
         z = np.full(self.dim, self.definition.argmin)
         return self.shift + (z if self.rotation is None else self.rotation.T @ z)
 
-    def _fitness(self, X: Any) -> Any:
+    def fitness(self, X: Any) -> Any:
         xp = _namespace(X)
         o, R = self.shift, self.rotation
         if is_torch(X):

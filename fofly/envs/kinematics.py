@@ -231,7 +231,7 @@ class IKProblem(Problem):
 
         return torch.as_tensor(X, device=self._device), True
 
-    def _fitness(self, X: Any) -> Any:
+    def fitness(self, X: Any) -> Any:
         T = self._broadcast_target(tuple(X.shape[:-1]))
         Xd, back = self._on_device(X)
         F = self.robot._kernel.fitness(Xd, T, self._weights)

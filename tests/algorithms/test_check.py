@@ -7,7 +7,7 @@ from typing import ClassVar
 import numpy as np
 import pytest
 
-from fofly.algorithms import Algorithm
+from fofly.algorithms import Algorithm, StateField
 from fofly.testing import CheckProblem, check_algorithm
 
 
@@ -15,27 +15,25 @@ class Uniform(Algorithm):
     """A correct reference: uniform sampling, one iteration per tell after the first."""
 
     name = "uniform"
+    display_name = "Uniform"
+    description = "Uniform sampling around the last generation's best"
     defaults: ClassVar[dict] = {"spread": 1.0}
-    _state_keys = ("_started", "_centre")
+    state_fields = (StateField.array("centre", "runs", "dim"),)
 
-    def _init_state(self):
-        self._started = False
-        self._centre = (self.lower + self.upper) / 2 + np.zeros((self._R, self.dim))
+    def setup(self):
+        self.centre = (self.lower + self.upper) / 2 + np.zeros((self.runs, self.dim))
 
     def _sample(self):
-        return self._random(self.pop_size, self.dim)
+        return self.random(self.pop_size, self.dim)
 
-    def _ask(self):
+    def propose(self):
         u = self._sample()
-        X = self._centre[:, None] + (u - 0.5) * (self.upper - self.lower) * self.params["spread"]
+        X = self.centre[:, None] + (u - 0.5) * (self.upper - self.lower) * self.params["spread"]
         return np.clip(X, self.lower, self.upper)
 
-    def _tell(self, X, F):
+    def observe(self, X, F):
         b = F.argmin(axis=1)
-        self._centre = X[np.arange(self._R), b]
-        if self._started:
-            self.nit += 1
-        self._started = True
+        self.centre = X[np.arange(self.runs), b]
 
 
 def test_the_reference_passes():
@@ -44,54 +42,68 @@ def test_the_reference_passes():
 
 
 class OutOfBox(Uniform):
-    def _ask(self):
-        return super()._ask() + 0.5 * (self.upper - self.lower)
+    def propose(self):
+        return super().propose() + 0.5 * (self.upper - self.lower)
 
 
 class GlobalRNG(Uniform):
     def _sample(self):
-        return np.random.random((self._R, self.pop_size, self.dim))  # noqa: NPY002
+        return np.random.random((self.runs, self.pop_size, self.dim))  # noqa: NPY002
 
 
 class IgnoresSeed(Uniform):
-    def _init_state(self):
-        super()._init_state()
+    def setup(self):
+        super().setup()
         self._g = np.random.default_rng(0)
 
     def _sample(self):
-        return self._g.random((self._R, self.pop_size, self.dim))
+        return self._g.random((self.runs, self.pop_size, self.dim))
 
 
 class ForgetsState(Uniform):
-    _state_keys = ("_started",)  # the centre is not saved
+    state_fields = ()  # the centre is not saved
 
 
 class HoldsAnObject(Uniform):
-    _state_keys = ("_started", "_centre", "_helper")
+    state_fields = (*Uniform.state_fields, StateField.scalar("helper", "plain"))
 
-    def _init_state(self):
-        super()._init_state()
-        self._helper = np.random.default_rng(1)
+    def setup(self):
+        super().setup()
+        self.helper = np.random.default_rng(1)
 
 
 class CoupledRuns(Uniform):
     def _sample(self):
-        u = self._rngs[0].random((self._R, self.pop_size, self.dim))  # run 0 feeds all
-        for g in self._rngs[1:]:
+        u = self.rngs[0].random((self.runs, self.pop_size, self.dim))  # run 0 feeds all
+        for g in self.rngs[1:]:
             g.random()
         return u
 
 
 class NeverStops(Uniform):
-    def _tell(self, X, F):
-        self._started = True
+    def observe(self, X, F):
+        return False  # never says an iteration completed
 
 
 class NaNAsk(Uniform):
-    def _ask(self):
-        X = super()._ask()
+    def propose(self):
+        X = super().propose()
         X[0, 0, 0] = np.nan
         return X
+
+
+class MultiLineDescription(Uniform):
+    description = "first line\nsecond line"
+
+
+class BadPaper(Uniform):
+    paper = 2020
+
+
+class MisdeclaredState(Uniform):
+    """Declares an int64 centre but keeps floats: the declaration does not hold."""
+
+    state_fields = (StateField.array("centre", "runs", "dim", dtype="int64"),)
 
 
 BROKEN = [
@@ -103,6 +115,9 @@ BROKEN = [
     (HoldsAnObject, "holds a Generator, which is not plain data"),
     (CoupledRuns, r"seed=\[11, 22, 33\], runs=3 vs seed=\[11\] alone"),
     (NeverStops, "did not stop after 20000 asks"),
+    (MultiLineDescription, "description must be one line"),
+    (BadPaper, "paper must be a str or None"),
+    (MisdeclaredState, r"its own state \(dict\) does not load: .*must be a int64 array"),
 ]
 
 
@@ -121,3 +136,34 @@ def test_check_problem_has_a_lopsided_box():
 def test_bad_argument():
     with pytest.raises(TypeError, match="registry name or an Algorithm subclass"):
         check_algorithm(42)
+
+
+def test_a_plugin_written_against_0_1_still_works_with_a_deprecation_warning():
+    with pytest.warns(DeprecationWarning, match=r"_init_state -> setup.*_tell -> observe"):
+
+        class Legacy(Algorithm):
+            name = "legacy"
+            defaults: ClassVar[dict] = {}
+            _state_keys = ("_started",)
+
+            def _init_state(self):
+                self._started = False
+
+            def _ask(self):
+                u = self._random(self.pop_size, self.dim)
+                return self.lower + u * (self.upper - self.lower)
+
+            def _tell(self, X, F):
+                if self._started:
+                    self.nit += 1  # 0.1: the algorithm counted its iterations
+                self._started = True
+
+    check_algorithm(Legacy)
+    algo = Legacy(CheckProblem(), pop_size=4, max_iter=3, seed=0, runs=2)
+    assert algo._R == algo.runs == 2 and algo._rngs is algo.rngs
+
+
+def test_an_algorithm_on_the_contract_cannot_set_nit():
+    algo = Uniform(CheckProblem(), pop_size=4, max_iter=3, seed=0)
+    with pytest.raises(AttributeError, match="nit is counted by the base class"):
+        algo.nit = 2

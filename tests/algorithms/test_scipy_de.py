@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import gc
+import json
 import threading
 import time
 
@@ -106,40 +107,94 @@ def test_callback_stop_in_minimize_closes_the_threads():
 
 
 def test_solver_errors_surface_in_ask(monkeypatch):
+    from scipy.optimize._differentialevolution import DifferentialEvolutionSolver
+
     def broken(*args, **kwargs):
         raise FloatingPointError("boom")
 
-    monkeypatch.setattr("scipy.optimize.differential_evolution", broken)
+    monkeypatch.setattr(DifferentialEvolutionSolver, "solve", broken)
     algo = fofly.algorithms.make("scipy-de", fofly.make("Sphere", dim=3), pop_size=6, seed=0)
     with pytest.raises(RuntimeError, match=r"differential_evolution failed in run 0: .*boom"):
         algo.ask()
     assert _wait_for_no_threads() == []
 
 
-def test_state_dict_is_replayed_into_fresh_solvers():
+def _state_bytes(sd):
+    return sum(np.asarray(v).nbytes for v in sd["state"].values() if isinstance(v, np.ndarray))
+
+
+def test_state_dict_is_a_restart_point_that_does_not_grow():
     problem = fofly.make("Griewank", dim=4)
     kw = {"pop_size": 7, "max_iter": 12, "runs": 2}
     a = fofly.algorithms.make("scipy-de", problem, seed=3, **kw)
+    sizes = []
     for _ in range(5):
         X = a.ask()
         a.tell(X, problem.evaluate(X))
-    sd = a.state_dict()
-    assert len(sd["state"]["_told"]) == 5 and all(
-        isinstance(F, np.ndarray) for F in sd["state"]["_told"]
-    )
+        sd = a.state_dict()
+        sizes.append((_state_bytes(sd), [len(since) for since in sd["state"]["_since"]]))
+        assert all(since == [] for since in sd["state"]["_since"])  # nothing to replay
+    assert all(size == sizes[0] for size in sizes)  # the state does not grow with the run
     b = fofly.algorithms.make("scipy-de", problem, seed=99, **kw)
-    b.load_state_dict(sd)
+    b.load_state_dict(json.loads(json.dumps(_plain(sd))))  # a JSON round trip
     while not a.stop:
         Xa, Xb = a.ask(), b.ask()
         assert np.array_equal(Xa, Xb)
         F = problem.evaluate(Xa)
         a.tell(Xa, F)
         b.tell(Xb, F)
-    assert b.stop and np.array_equal(a.best_x, b.best_x)
-    sd["state"]["_rng0"][0] = np.random.default_rng(5).bit_generator.state  # tampered
+    assert b.stop and np.array_equal(a.best_x, b.best_x) and b.nit == a.nit == 12
+    sd["state"]["_snap_rng"][0] = np.random.default_rng(5).bit_generator.state  # tampered
     c = fofly.algorithms.make("scipy-de", problem, seed=0, **kw)
-    with pytest.raises(ValueError, match="did not reproduce its generator state"):
+    before = c.state_dict()
+    with pytest.raises(ValueError, match="did not reach the saved generator state"):
         c.load_state_dict(sd)
+    assert _same(c.state_dict(), before)  # a refused load leaves the instance as it was
+    assert _wait_for_no_threads() == []
+
+
+def test_polish_resumes_mid_polish():
+    problem = fofly.make("Sphere", dim=2)
+    kw = {"pop_size": 6, "max_iter": 3, "runs": 2, "polish": True}
+    full = fofly.minimize(problem, "scipy-de", seed=4, **kw)
+    a = fofly.algorithms.make("scipy-de", problem, seed=4, **kw)
+    for _ in range(7):  # init + 3 generations + 3 polish calls
+        X = a.ask()
+        a.tell(X, problem.evaluate(X))
+    sd = a.state_dict()
+    assert 1 <= max(len(s) for s in sd["state"]["_since"]) <= 4  # bounded: this polish only
+    a.close()
+    b = fofly.algorithms.make("scipy-de", problem, seed=0, **kw)
+    b.load_state_dict(sd)
+    rest = fofly.minimize(problem, b)
+    assert np.array_equal(rest.fun, full.fun) and np.array_equal(rest.nfev, full.nfev)
+
+
+def test_all_inf_fitness_counts_max_iter_generations_and_the_fofly_budget():
+    algo = fofly.algorithms.make(
+        "scipy-de", bounds=(np.zeros(3), np.ones(3)), pop_size=6, max_iter=5, seed=0, runs=2
+    )
+    asks = 0
+    while not algo.stop:
+        X = algo.ask()
+        asks += 1
+        algo.tell(X, np.full(X.shape[:2], np.inf))
+    assert asks == 6 and algo.nit == 5  # 0.1 asked 11 times and counted 10 iterations
+    assert algo.nfev.tolist() == [36, 36] and np.isinf(algo.best_f).all()
+
+
+def _plain(v):
+    if isinstance(v, np.ndarray):
+        return v.tolist()
+    if isinstance(v, dict):
+        return {k: _plain(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain(x) for x in v]
+    return v
+
+
+def _same(a, b):
+    return json.dumps(_plain(a), sort_keys=True) == json.dumps(_plain(b), sort_keys=True)
 
 
 def test_a_run_that_converges_early_is_padded_and_the_padding_not_counted():

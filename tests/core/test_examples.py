@@ -27,8 +27,10 @@ def test_ask_tell_example_reaches_its_target_and_resumes():
     # m (T + 1) for the T completed iterations, plus the flies of the one it stopped in
     nit = int(m.group(1))
     assert 60 * (nit + 1) <= int(evals[0]) < 60 * (nit + 2)
-    resumed = re.search(r"resumed from iteration 200: best per run \[([^\]]+)\]", out).group(1)
+    resumed = re.search(r"resumed from iteration 50: best per run \[([^\]]+)\]", out).group(1)
     assert all(float(v) < 1e-8 for v in resumed.split())
+    again = re.search(r"the resumed run stopped after (\d+) iterations", out)
+    assert int(again.group(1)) == nit  # the checkpoint continued bit for bit
 
 
 def test_ik_example_solves_one_and_many_targets():

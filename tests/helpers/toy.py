@@ -16,36 +16,34 @@ from typing import ClassVar
 import numpy as np
 
 import fofly
-from fofly.algorithms.base import Algorithm
+from fofly.algorithms.base import Algorithm, StateField
 
 
 class ToyAlgo(Algorithm):
     name = "toy"
+    display_name = "Toy"
+    description = "A shrinking random search for the tests"
     defaults: ClassVar = {"shrink": 0.9}
-    _state_keys = ("_scale", "_first")
+    state_fields = (StateField.scalar("_scale", "float"),)
     min_pop_size = 2
 
-    def _check_params(self, params):
+    def check_params(self, params):
         if not 0 < params["shrink"] <= 1:
             raise ValueError(f"shrink must be in (0, 1], got {params['shrink']!r}")
 
-    def _init_state(self):
+    def setup(self):
         self._scale = 1.0
-        self._first = True
 
-    def _ask(self):
+    def propose(self):
         n, d = self.pop_size, self.dim
-        U = self._draw(lambda g: g.uniform(size=(n, d)))
-        if self._first:
+        U = self.draw(lambda g: g.uniform(size=(n, d)))
+        if not self.initialized:
             return self.lower + U * (self.upper - self.lower)
-        X = self._best_x[:, None, :] + self._scale * (U - 0.5) * (self.upper - self.lower)
+        X = self.run_best_x[:, None, :] + self._scale * (U - 0.5) * (self.upper - self.lower)
         return np.clip(X, self.lower, self.upper)
 
-    def _tell(self, X, F):
-        if self._first:
-            self._first = False
-        else:
-            self.nit += 1
+    def observe(self, X, F):
+        if self.initialized:
             self._scale *= self.params["shrink"]
 
 

@@ -1,4 +1,4 @@
-"""A third-party optimiser for fofly: uniform random search.
+"""A third-party optimiser for fofly: uniform random search, written on the public contract.
 
 fofly finds it through the entry point declared in this package's ``pyproject.toml``::
 
@@ -19,21 +19,21 @@ class RandomSearch(Algorithm):
     """Sample ``pop_size`` points uniformly in the box per iteration; keep the best.
 
     The first sample is the initialisation (iteration 0), so a run costs
-    ``pop_size * (max_iter + 1)`` evaluations, the same budget as FOA's.
+    ``pop_size * (max_iter + 1)`` evaluations, the same budget as FOA's.  The base class
+    keeps the best-so-far, counts the iterations (every tell after the first is one) and
+    saves the generators, so there is no state of its own to declare.
     """
 
     name: ClassVar[str] = "random-search"
+    display_name: ClassVar[str] = "Random search"
+    description: ClassVar[str] = "Uniform random sampling of the box (a sanity baseline)"
+    paper: ClassVar[str | None] = None
+    default_pop_size: ClassVar[int] = 50
     defaults: ClassVar[dict[str, Any]] = {}
-    _state_keys = ("_started",)
 
-    def _init_state(self) -> None:
-        self._started = False
-
-    def _ask(self) -> np.ndarray:
-        u = self._random(self.pop_size, self.dim)  # one generator call per run
+    def propose(self) -> np.ndarray:  # (runs, pop_size, dim), inside the box
+        u = self.random(self.pop_size, self.dim)  # one generator call per run
         return np.clip(self.lower + u * (self.upper - self.lower), self.lower, self.upper)
 
-    def _tell(self, X: np.ndarray, F: np.ndarray) -> None:
-        if self._started:
-            self.nit += 1
-        self._started = True
+    def observe(self, X: np.ndarray, F: np.ndarray) -> None:
+        pass  # nothing to learn; returning None counts one iteration per tell
