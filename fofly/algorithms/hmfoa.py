@@ -24,19 +24,24 @@ eqs. 19-20 are applied afterwards in fly order.
 
 Choices, each labelled:
 
-* [INTERP] ``rand5`` is a D-vector (a scalar would put every restart on the diagonal L->U);
-  ``rand3`` is a D-vector by default (the docs/spec.md's choice; ``rand3="scalar"`` is the
-  alternative).  The paper lists "rand1, rand2, rand3, rand4 and rand6" and omits rand5.
-  Measured (D = 30, m = 60, T = 1000): the two do *not* behave alike on f7 and f8.  With
-  the vector, 16 of 50 Ackley runs stall near 20.9 and 18 of 20 Schaffer runs end near 5;
-  with a scalar every run reaches 4.4e-16 and 0, as the paper's Table 3 reports (std 0).
-  On f1-f6, the shifted sphere and the IK problem both readings give the same picture.
+* ``rand3`` and ``rand5`` (``"scalar"`` | ``"vector"``): **the paper's reading is the
+  default, both scalar** -- one number per fly, what a bare MATLAB ``rand`` gives (the paper
+  lists "rand1, rand2, rand3, rand4 and rand6" among the scalar draws and never defines
+  rand5) [NUM, docs/spec.md §7].  Only this reading gives back the paper's whole Table 3
+  column, f2 = 0 included (docs/spec.md §10.2): a scalar rand5 puts every restart
+  ``L + rand5 (U - L)`` on the box diagonal, which holds every Table 2 optimum, and a scalar
+  rand3 keeps ``Pb_g * rand3`` on the ray through Pb_g.  Neither is translation invariant:
+  on shifted functions the runs end at the diagonal's best point.
+  ``rand3="vector", rand5="vector"`` (a D-vector each) is the **translation-fair variant**
+  (the reading of fofly 0.1): no diagonal, no ray; it ends near 28 on f2 and leaves some
+  Ackley / Schaffer runs stalled (docs/spec.md §7's table).  The readings do *not* behave
+  alike; the IK problem does not tell them apart.
 * [INTERP] Step 1's ``g`` is the first minimiser.
 * ``bound="rule21"`` (eq. 21, the paper's) by default; ``"clip"`` is an option.  A final
   clip guards floating-point round-off only.
 * Randomness: all uniforms an iteration needs are drawn per run at its start, in one call
   (per fly: rand1, rand2, rand4, two for r1/r2, one D-vector serving as rand3 or rand5 --
-  the two cases exclude each other; a scalar rand3 uses its first entry -- and the D
+  the two cases exclude each other; a scalar reading uses its first entry -- and the D
   rand6 of eq. 21).  ``r1, r2`` are mapped at
   use time, with ``g`` as it is then: ``a = floor(u1 K)``, ``b = floor(u2 (K - 1))``,
   ``b += (b >= a)`` over the ``K`` allowed indices in increasing order, so the pair is
@@ -60,7 +65,7 @@ from .base import Algorithm, StateField, _choice
 __all__ = ["HMFOA"]
 
 UPDATES = ("realtime", "generation")
-READINGS = ("vector", "scalar")
+READINGS = ("scalar", "vector")
 RAND3 = READINGS  # (0.1 name)
 _TABLE_LIMIT = 4_000_000  # entries of the (i, g, position) -> index table (m <= 158)
 
@@ -90,7 +95,11 @@ def _map_allowed(pos: np.ndarray, i: Any, g: Any, m: int) -> np.ndarray:
 
 
 class HMFOA(Algorithm):
-    """HMFOA (docs/spec.md §7, the paper's §3); ``update``, ``rand3``, ``bound``."""
+    """HMFOA (docs/spec.md §7, the paper's §3); ``update``, ``rand3``, ``rand5``, ``bound``.
+
+    Defaults are the paper's reading (``rand3="scalar"``, ``rand5="scalar"``);
+    ``rand3="vector", rand5="vector"`` is the translation-fair variant.
+    """
 
     name: ClassVar[str] = "hmfoa"
     display_name: ClassVar[str] = "HMFOA"
@@ -103,7 +112,8 @@ class HMFOA(Algorithm):
     defaults: ClassVar[dict[str, Any]] = {
         "bound": "rule21",
         "update": "realtime",
-        "rand3": "vector",
+        "rand3": "scalar",
+        "rand5": "scalar",
     }
     min_pop_size: ClassVar[int] = 4
     supports_x0: ClassVar[bool] = True
@@ -121,6 +131,7 @@ class HMFOA(Algorithm):
         params["bound"] = check_bound(params["bound"])
         _choice("update", params["update"], UPDATES)
         _choice("rand3", params["rand3"], READINGS)
+        _choice("rand5", params["rand5"], READINGS)
 
     # -- set-up ----------------------------------------------------------------------
     def setup(self) -> None:
@@ -138,7 +149,7 @@ class HMFOA(Algorithm):
         if self._u is not None and self._u.shape[2] != self._uniforms_per_fly():
             raise ValueError(f"state['_u'] must have {self._uniforms_per_fly()} per fly")
         self._n3 = D if self.params["rand3"] == "vector" else 1  # width of rand3
-        self._n5 = D  # width of rand5
+        self._n5 = D if self.params["rand5"] == "vector" else 1  # width of rand5
         self._rule21 = self.params["bound"] == "rule21"
         self._ar = np.arange(R)
         self._off = (self._ar * m).astype(np.int32 if R * m < 2**31 else np.intp)

@@ -148,12 +148,17 @@ def test_spec_defaults():
     assert (ae["p"], ae["omega0"], ae["n"], ae["elite"]) == (0.005, 1.0, 10.0, 0.8)
     assert get("ifoa").defaults["omega"] == 0.3 and get("ifoa").defaults["local"] == 0.5
     assert get("ifoa").defaults["h"] == 1.0 and get("sfoa").defaults["h"] == 1.0
-    assert get("hmfoa").defaults == {"bound": "rule21", "update": "realtime", "rand3": "vector"}
+    assert get("hmfoa").defaults == {
+        "bound": "rule21",
+        "update": "realtime",
+        "rand3": "scalar",  # the paper's reading (docs/spec.md §7)
+        "rand5": "scalar",
+    }
     de = get("scipy-de").defaults
     assert (de["tol"], de["atol"], de["polish"], de["strategy"]) == (0.0, 0.0, False, "best1bin")
 
 
-# -- bad input ---------------------------------------------------------------------------
+# -- bad input ------------------------------------------------------------------------------
 BAD_VALUES = [
     ("foa", "bound", "reflect", r"bound must be one of \('clip', 'rule21'\), got 'reflect'"),
     ("foa", "step", "both", r"step must be one of \('per-dimension', 'shared'\), got 'both'"),
@@ -166,7 +171,8 @@ BAD_VALUES = [
     ("ifoa", "local", 2.0, r"local must be a fraction in \[0, 1\], got 2.0"),
     ("ifoa", "omega", 0, "omega must be a positive finite number, got 0"),
     ("hmfoa", "update", "batch", r"update must be one of \('realtime', 'generation'\)"),
-    ("hmfoa", "rand3", "matrix", r"rand3 must be one of \('vector', 'scalar'\), got 'matrix'"),
+    ("hmfoa", "rand3", "matrix", r"rand3 must be one of \('scalar', 'vector'\), got 'matrix'"),
+    ("hmfoa", "rand5", "matrix", r"rand5 must be one of \('scalar', 'vector'\), got 'matrix'"),
     ("scipy-de", "strategy", "best3bin", "strategy must be one of .*got 'best3bin'"),
     ("scipy-de", "mutation", (1.0, 0.5), r"mutation must satisfy 0 <= min <= max < 2"),
     ("scipy-de", "recombination", 1.5, r"recombination must be in \[0, 1\], got 1.5"),

@@ -22,11 +22,12 @@ def _rule21(x, L, U, rand6):
     return np.clip(x, L, U)
 
 
-def hmfoa_literal(f, L, U, m, T, rng, rand3="vector"):
+def hmfoa_literal(f, L, U, m, T, rng, rand3="scalar", rand5="scalar"):
     """Steps 1-6 of the paper, one fly at a time, with fofly's layout of random numbers.
 
-    Per iteration and fly: rand1, rand2, rand4, u_r1, u_r2, a D-vector v (rand3 or rand5)
-    and the D rand6, drawn as one (m, 5 + 2D) block at the start of the iteration.
+    Per iteration and fly: rand1, rand2, rand4, u_r1, u_r2, a D-vector v (rand3 or rand5;
+    a scalar reading takes its first entry) and the D rand6, drawn as one (m, 5 + 2D) block
+    at the start of the iteration.
     """
     D = len(L)
     X = np.clip(L + rng.random((m, D)) * (U - L), L, U)  # Step 1
@@ -45,11 +46,12 @@ def hmfoa_literal(f, L, U, m, T, rng, rand3="vector"):
             r1, r2 = allowed[a], allowed[b]
             delta = w * (Pb[r1] - Pb[r2])
             v = u[i, 5 : 5 + D]
-            r3 = v if rand3 == "vector" else v[:1]
+            r3 = v if rand3 == "vector" else v[0]  # one number per fly, as MATLAB's rand
+            r5 = v if rand5 == "vector" else v[0]
             if u[i, 0] < 1 - w:  # eq. 15 -> eq. 16
                 x = Pb[g] + delta if u[i, 1] < 0.5 else Pb[g] * r3 + delta
             else:  # eq. 17
-                x = Pb[i] + delta if u[i, 2] < 0.5 else L + v * (U - L)
+                x = Pb[i] + delta if u[i, 2] < 0.5 else L + r5 * (U - L)
             x = _rule21(x, L, U, u[i, 5 + D :])
             F = f(x)
             if F <= Pf[g]:  # eq. 19
@@ -60,20 +62,23 @@ def hmfoa_literal(f, L, U, m, T, rng, rand3="vector"):
     return Pb[g], Pf[g], np.array(history)
 
 
-@pytest.mark.parametrize("rand3", ["vector", "scalar"])
+@pytest.mark.parametrize("rand5", ["scalar", "vector"])
+@pytest.mark.parametrize("rand3", ["scalar", "vector"])
 @pytest.mark.parametrize("function", ["Ackley", "Rastrigin", "ShiftedRosenbrock"])
-def test_vectorised_hmfoa_equals_the_literal_transcription(function, rand3):
+def test_vectorised_hmfoa_equals_the_literal_transcription(function, rand3, rand5):
     problem = fofly.make(function, dim=6)
     seeds, m, T = [5, 6, 7], 6, 60
 
     def f(x):
         return float(problem.evaluate(x))
 
-    res = fofly.minimize(problem, "hmfoa", pop_size=m, max_iter=T, seed=seeds, runs=3, rand3=rand3)
+    res = fofly.minimize(
+        problem, "hmfoa", pop_size=m, max_iter=T, seed=seeds, runs=3, rand3=rand3, rand5=rand5
+    )
     algo = res.algorithm
     for k, s in enumerate(seeds):
         x, fx, hist = hmfoa_literal(
-            f, problem.lower, problem.upper, m, T, np.random.default_rng(s), rand3
+            f, problem.lower, problem.upper, m, T, np.random.default_rng(s), rand3, rand5
         )
         assert fx == res.fun[k]
         assert np.array_equal(algo._pb[k, algo._g[k]], x)  # Pb_g, bit for bit
@@ -88,12 +93,37 @@ def test_literal_equivalence_with_a_lopsided_box_and_m_4():
     def f(x):
         return float(((np.asarray(x) - c) ** 2).sum(-1))
 
-    algo = HMFOA(bounds=(L, U), pop_size=4, max_iter=40, seed=[9])
-    while not algo.stop:
-        X = algo.ask()
-        algo.tell(X, ((X - c) ** 2).sum(-1))
-    x, fx, _ = hmfoa_literal(f, L, U, 4, 40, np.random.default_rng(9))
-    assert fx == algo._fg[0] and np.array_equal(algo._pb[0, algo._g[0]], x)
+    for rand in ("scalar", "vector"):
+        algo = HMFOA(bounds=(L, U), pop_size=4, max_iter=40, seed=[9], rand3=rand, rand5=rand)
+        while not algo.stop:
+            X = algo.ask()
+            algo.tell(X, ((X - c) ** 2).sum(-1))
+        x, fx, _ = hmfoa_literal(f, L, U, 4, 40, np.random.default_rng(9), rand, rand)
+        assert fx == algo._fg[0] and np.array_equal(algo._pb[0, algo._g[0]], x)
+
+
+def test_the_default_is_the_papers_reading_both_scalar():
+    assert HMFOA.defaults["rand3"] == HMFOA.defaults["rand5"] == "scalar"
+    problem = fofly.make("Rosenbrock", dim=4)
+    default = fofly.minimize(problem, "hmfoa", pop_size=6, max_iter=30, seed=[1])
+    scalar = fofly.minimize(
+        problem, "hmfoa", pop_size=6, max_iter=30, seed=[1], rand3="scalar", rand5="scalar"
+    )
+    assert np.array_equal(default.history, scalar.history)
+
+
+def test_a_scalar_rand5_restarts_on_the_box_diagonal():
+    """Eq. 17's restart L + rand5 (U - L): scalar -> on the diagonal, vector -> off it."""
+    L, U = np.array([-1.0, 0.0, 2.0]), np.array([1.0, 4.0, 3.0])
+    for rand5, on in (("scalar", True), ("vector", False)):
+        algo = HMFOA(bounds=(L, U), pop_size=5, max_iter=3, seed=[2], rand5=rand5, bound="clip")
+        X = algo.ask()  # Step 1
+        algo.tell(X, np.zeros(X.shape[0]))
+        algo.ask()  # iteration 1 (omega = 1: every fly takes eq. 17)
+        restart = algo._C[algo._A.sum(-1) == 0]  # the flies of eq. 17's second case: A = 0
+        assert len(restart)
+        c = (restart - L) / (U - L)
+        assert np.allclose(c, c[..., :1], rtol=0, atol=1e-12) == on
 
 
 @pytest.mark.parametrize("m", [4, 5, 9])
