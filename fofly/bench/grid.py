@@ -432,4 +432,6 @@ def check_grid(grid: Grid) -> None:
         except PluginError as exc:
             raise GridError(f"algorithm {c.algorithm.name!r} cannot be used: {exc}") from None
         except (TypeError, ValueError) as exc:
-            raise GridError(f"{c.algorithm.label} on {c.problem.label}: {exc}") from None
+            raise GridError(
+                f"{_label(c.algorithm.name, c.algorithm.hyper)} on {c.problem.label}: {exc}"
+            ) from None
