@@ -527,6 +527,27 @@ def _sections_md(
     return "\n".join(md).rstrip(), written
 
 
+def _local_min_text(r: dict[str, Any], threshold: float) -> str:
+    """Where the failed runs of an IK reading end: at one recurring value, or apart."""
+    if not r.get("n"):
+        return "not measured"
+    failed = round(r["n"] * (100.0 - r["sr"]) / 100.0)
+    if r["local_min_runs"] >= 2:
+        worst = TABLE4["HMFOA"]["Worst"]
+        above = (
+            f", above the paper's Worst ({fmt(worst)}): a value its runs never reached"
+            if r["local_min"] > worst
+            else ""
+        )
+        return (
+            f"{r['local_min_runs']} of {r['n']} runs end at a recurring local minimum "
+            f"≈ {fmt(r['local_min'])}{above}"
+        )
+    if failed:
+        return f"the {failed} of {r['n']} runs above {threshold:g} end at different values"
+    return f"no run of {r['n']} ends above {threshold:g}"
+
+
 def _context(n: dict[str, Any], res: _Results, records: list[RunRecord]) -> dict[str, str]:
     ik, ikv = n["ik"]["default"], n["ik"]["vector"]
     f2, f2v = n["readings"]["f2"]["default"], n["readings"]["f2"]["vector"]
@@ -573,15 +594,11 @@ def _context(n: dict[str, Any], res: _Results, records: list[RunRecord]) -> dict
         if not ik.get("n")
         else ("reproduces" if ik["fisher_p"] >= 0.05 else "does not reproduce"),
         "ik_ratio": _p(ik.get("ratio")),
-        "ik_lm_runs": str(ik.get("local_min_runs", 0)),
-        "ik_n": str(ik.get("n", 0)),
-        "ik_lm": fmt(ik.get("local_min")),
+        "ik_lm_text": _local_min_text(ik, n["threshold"]),
         "ikv_sr": _pct(ikv.get("sr")),
         "ikv_fisher_p": _p(ikv.get("fisher_p")),
         "ikv_ratio": _p(ikv.get("ratio")),
-        "ikv_lm_runs": str(ikv.get("local_min_runs", 0)),
-        "ikv_n": str(ikv.get("n", 0)),
-        "ikv_lm": fmt(ikv.get("local_min")),
+        "ikv_lm_text": _local_min_text(ikv, n["threshold"]),
         "ik_mean": fmt(ik.get("mean")),
         "paper_ik_mean": fmt(TABLE4["HMFOA"]["Mean"]),
         "ik_others": "; ".join(others) or "not measured",
