@@ -18,6 +18,7 @@ status 2.
 
 from __future__ import annotations
 
+import difflib
 import math
 import numbers
 from collections.abc import Iterable
@@ -46,8 +47,12 @@ class UnknownNameError(FoflyError, LookupError):
         self, kind: str, name: Any, known: Iterable[str] = (), *, message: str | None = None
     ) -> None:
         self.kind, self.name, self.known = kind, name, sorted(known)
-        listed = ", ".join(self.known) or "none"
-        super().__init__(message or f"unknown {kind} {name!r}; known: {listed}")
+        if message is None:
+            message = f"unknown {kind} {name!r}; known: {', '.join(self.known) or 'none'}"
+            close = difflib.get_close_matches(str(name), self.known, n=1)
+            if close:
+                message += f"; did you mean {close[0]!r}?"
+        super().__init__(message)
 
     def __str__(self) -> str:  # a KeyError subclass would repr() the message
         return str(self.args[0])

@@ -19,6 +19,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from ..errors import FoflyError, UnknownNameError
 from .meta import DIM_KINDS, ProblemMeta, algorithm_meta, problem_meta
 from .presets import Preset, get_preset, preset_names
 
@@ -38,7 +39,7 @@ __all__ = [
 ]
 
 
-class GridError(ValueError):
+class GridError(FoflyError, ValueError):
     """A bad grid: unknown algorithm, problem or preset, or a bad setting."""
 
 
@@ -214,16 +215,12 @@ def parse_spec(text: str) -> tuple[str, dict[str, Any]]:
 
 
 def _problem_id(name: str) -> str:
-    from ..envs import problem_ids
+    from ..envs import resolve_id
 
-    full = name if "/" in name else f"fofly/{name}"
-    if not full.rsplit("-v", 1)[-1].isdigit():
-        full += "-v0"
-    ids = problem_ids()
-    if full not in ids:
-        known = ", ".join(k.split("/", 1)[1].removesuffix("-v0") for k in ids)
-        raise GridError(f"unknown problem {name!r}; known: {known}")
-    return full
+    try:
+        return resolve_id(name)
+    except UnknownNameError as exc:
+        raise GridError(str(exc)) from None
 
 
 def _check_algorithm(name: str) -> str:

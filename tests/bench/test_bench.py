@@ -58,7 +58,10 @@ def test_parse_spec():
 def test_unknown_names_list_the_known_ones(toy):
     with pytest.raises(bench.GridError, match=r"unknown algorithm 'nope'; known: .*hmfoa.*toy"):
         bench.build_grid(["nope"], SMALL)
-    with pytest.raises(bench.GridError, match=r"unknown problem 'Spher'; known: Sphere, "):
+    with pytest.raises(
+        bench.GridError,
+        match=r"unknown problem 'Spher'; known: Ackley, .*, Sphere, .*; did you mean 'Sphere'\?",
+    ):
         bench.build_grid([toy], ["Spher"])
     with pytest.raises(
         bench.GridError, match=r"unknown preset 'table9'; known: paper, shifted, table3, table4"

@@ -42,7 +42,7 @@ def test_bench_then_report(toy, tmp_path, capsys):
     ("argv", "message"),
     [
         (["bench", "-a", "nope", "-p", "Sphere"], "unknown algorithm 'nope'; known: ae-lgms-foa"),
-        (["bench", "-a", "hmfoa", "-p", "Sphre"], "unknown problem 'Sphre'; known: Sphere"),
+        (["bench", "-a", "hmfoa", "-p", "Sphre"], "unknown problem 'Sphre'; known: Ackley, "),
         (["bench", "--preset", "table9"], "invalid choice: 'table9' (choose from 'paper'"),
         (["bench", "--preset", "table3", "-p", "Sphere"], "either --preset or --problems"),
         (["bench", "-p", "Sphere"], "give --algorithms"),
