@@ -18,7 +18,10 @@ Format (version 1)::
   run (nothing lost, nothing counted twice).  A record is committed by its newline.
 * Anything else malformed (bad JSON, a missing field, a foreign or newer file) raises
   :class:`ResultsError` naming the line, and the file is left untouched.
-* A new file is created atomically (temporary file + rename) holding just the header.
+* A new file is created and locked in one step (``O_CREAT``, ``flock``, then a check that
+  the path still names the locked file), and gets its header under the lock: of two benches
+  started at once on a new path, one holds the file and the other stops with
+  :class:`ResultsError` before running anything.
 """
 
 from __future__ import annotations
@@ -26,7 +29,6 @@ from __future__ import annotations
 import base64
 import json
 import os
-import tempfile
 import zlib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -266,26 +268,35 @@ class ResultsFile:
         self.close()
 
     def open(self) -> None:
-        """Create (atomically) or validate the file, lock it, cut off a truncated tail."""
+        """Create or validate the file, lock it, cut off a truncated tail.
+
+        Creating and locking are one step: the file is opened with ``O_CREAT`` (never
+        replaced), locked, and the lock kept only if the path still names the locked file;
+        a new (empty) file gets its header under the lock.
+        """
         if self.path.is_dir():
             raise ResultsError(f"{self.path} is a directory, not a results file")
-        if not self.path.exists() or self.path.stat().st_size == 0:
-            self._create()
-        fd = os.open(self.path, os.O_RDWR | os.O_APPEND)
         try:
-            if fcntl is not None:
-                try:
-                    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-                except BlockingIOError:
-                    raise ResultsError(
-                        f"{self.path} is in use by another fofly bench (locked)"
-                    ) from None
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise ResultsError(f"cannot create the folder of {self.path}: {exc}") from None
+        fd = self._open_locked()
+        try:
             data = _read_all(fd)
+            if not data.endswith(b"\n") and _header().startswith(data):
+                # new, or a creation cut off before its header was whole: write the header
+                os.ftruncate(fd, 0)
+                _write_all(fd, _header())
+                os.fsync(fd)
+                data = _header()
             records, end = _parse(self.path, data)  # raises before anything is changed
             if end < len(data):
                 os.ftruncate(fd, end)
                 os.fsync(fd)
                 self.repaired = len(data) - end
+        except OSError as exc:
+            os.close(fd)
+            raise ResultsError(f"cannot write the results file {self.path}: {exc}") from None
         except BaseException:
             os.close(fd)
             raise
@@ -293,16 +304,33 @@ class ResultsFile:
         self.records = _unique(records)
         self.keys = {r.key for r in self.records}
 
-    def _create(self) -> None:
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        fd, tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", dir=self.path.parent)
-        try:
-            os.write(fd, _header())
-            os.fsync(fd)
-            os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; use the usual mode
-        finally:
-            os.close(fd)
-        os.replace(tmp, self.path)
+    def _open_locked(self) -> int:
+        """A descriptor of the file at ``self.path`` (created if absent), exclusively locked."""
+        for _ in range(100):
+            try:
+                fd = os.open(self.path, os.O_RDWR | os.O_APPEND | os.O_CREAT, 0o666)
+            except OSError as exc:
+                raise ResultsError(f"cannot open the results file {self.path}: {exc}") from None
+            try:
+                if fcntl is not None:
+                    try:
+                        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    except BlockingIOError:
+                        raise ResultsError(
+                            f"{self.path} is in use by another fofly bench (locked)"
+                        ) from None
+                held = os.fstat(fd)
+                try:
+                    now = os.stat(self.path)
+                except FileNotFoundError:
+                    now = None
+            except BaseException:
+                os.close(fd)
+                raise
+            if now is not None and (now.st_ino, now.st_dev) == (held.st_ino, held.st_dev):
+                return fd
+            os.close(fd)  # the path was replaced or removed after we opened it: again
+        raise ResultsError(f"{self.path} keeps being replaced while it is opened")
 
     def append(self, records: Iterable[RunRecord]) -> int:
         """Append the runs not already in the file; one write + fsync. Returns how many."""
@@ -324,12 +352,6 @@ class ResultsFile:
         if self._fd is not None:
             os.close(self._fd)  # releases the lock
             self._fd = None
-
-
-def _umask() -> int:
-    mask = os.umask(0o022)
-    os.umask(mask)
-    return mask
 
 
 def _read_all(fd: int) -> bytes:
