@@ -18,10 +18,13 @@ Presets (the paper's Section 4.1 settings; scipy-de is in every preset):
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from ..envs.functions import FUNCTIONS
@@ -122,7 +125,28 @@ class ProblemSpec:
         return fofly.make(self.id, **self.kwargs)
 
     def to_json(self) -> dict[str, Any]:
-        return {"id": self.id, "kwargs": dict(self.kwargs)}
+        """``{"id", "kwargs"}``, plus ``"digests"`` (kwarg -> SHA-256 of the file's bytes)
+        when a kwarg names a file (e.g. ``urdf=``): a run is keyed by the file's content."""
+        out: dict[str, Any] = {"id": self.id, "kwargs": dict(self.kwargs)}
+        digests = file_digests(self.kwargs)
+        if digests:
+            out["digests"] = digests
+        return out
+
+
+def file_digests(kwargs: dict[str, Any]) -> dict[str, str]:
+    """``{kwarg: "sha256:<hex>"}`` for every kwarg whose value names an existing file."""
+    out = {}
+    for k, v in kwargs.items():
+        if not isinstance(v, str) or "\n" in v or "<" in v:  # URDF text is its own content
+            continue
+        try:
+            if not os.path.isfile(v):
+                continue
+            out[k] = "sha256:" + hashlib.sha256(Path(v).read_bytes()).hexdigest()
+        except (OSError, ValueError):  # unreadable or not a usable path: keyed by its name
+            continue
+    return out
 
 
 @dataclass(frozen=True)
@@ -169,12 +193,12 @@ class Cell:
 
 
 def run_key(algorithm: str, problem: dict[str, Any], settings: dict[str, Any], seed: int) -> str:
-    """Canonical JSON key of one run (used to skip finished runs on a rerun)."""
-    return json.dumps(
-        [algorithm, problem["id"], problem["kwargs"], settings, int(seed)],
-        sort_keys=True,
-        separators=(",", ":"),
-    )
+    """Canonical JSON key of one run (used to skip finished runs on a rerun); a problem
+    naming a file is keyed by the file's content too (``problem["digests"]``)."""
+    key = [algorithm, problem["id"], problem["kwargs"], settings, int(seed)]
+    if problem.get("digests"):
+        key.append(problem["digests"])
+    return json.dumps(key, sort_keys=True, separators=(",", ":"))
 
 
 @dataclass

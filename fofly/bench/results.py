@@ -11,6 +11,8 @@ Format (version 1)::
 * ``curve`` is the best-so-far after initialisation (index 0) and after every iteration
   (``nit + 1`` values), stored losslessly (float64 bytes, zlib, base64: about 3-10 kB per
   1001-point curve).  Floats elsewhere are JSON's shortest round-trip repr, also lossless.
+* ``problem`` may hold ``"digests"`` (kwarg -> ``"sha256:<hex>"`` of the file the kwarg
+  names, e.g. a URDF): the run is keyed by the file's content, not only its path.
 * ``wall_s`` is the batched call's wall time divided by its number of runs (``batch``).
 * Finished runs are appended with one ``write`` + ``fsync`` per batch, under an exclusive
   lock (one bench per file).  A kill mid-write can only leave a last line without its
@@ -138,13 +140,22 @@ class RunRecord:
         p = d["problem"]
         if not (isinstance(p.get("id"), str) and isinstance(p.get("kwargs"), dict)):
             raise ValueError("field 'problem' must be {'id': str, 'kwargs': {...}}")
+        digests = p.get("digests", {})
+        if not (
+            isinstance(digests, dict)
+            and all(isinstance(k, str) and isinstance(v, str) for k, v in digests.items())
+        ):
+            raise ValueError("field 'problem.digests' must map kwarg names to digest strings")
+        problem = {"id": p["id"], "kwargs": p["kwargs"]}
+        if digests:
+            problem["digests"] = digests
         try:
             curve = decode_curve(d["curve"])
         except (ValueError, zlib.error) as exc:
             raise ValueError(f"field 'curve' is not an encoded curve ({exc})") from None
         return cls(
             algorithm=d["algorithm"],
-            problem={"id": p["id"], "kwargs": p["kwargs"]},
+            problem=problem,
             pop_size=d["pop_size"],
             max_iter=d["max_iter"],
             seed=d["seed"],

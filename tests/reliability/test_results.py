@@ -90,3 +90,27 @@ def test_a_new_file_is_made_with_the_umask_and_an_empty_one_gets_its_header(toy,
     g = bench.build_grid([toy], ["Sphere:dim=2"], runs=2, max_iter=3)
     assert bench.run_grid(g, empty, executor="inline", quiet=True).ran == 2
     assert [r.seed for r in bench.read_results(empty)] == [0, 1]
+
+
+def _arm_urdf(scale: float = 1.0) -> str:
+    import fofly.robots
+
+    return fofly.robots.make("yumi-left").to_urdf(length_scale=scale)
+
+
+def test_a_urdf_problem_is_keyed_by_the_files_content(toy, tmp_path):
+    urdf = tmp_path / "arm.urdf"
+    urdf.write_text(_arm_urdf())
+    spec = f"IK:urdf={urdf},end_link=tool,length_unit=mm,seed=0"
+    g = bench.build_grid([toy], [spec], runs=2, max_iter=2, pop_size=4)
+    path = tmp_path / "r.jsonl"
+    assert bench.run_grid(g, path, executor="inline", quiet=True).ran == 2
+    assert bench.run_grid(g, path, executor="inline", quiet=True).skipped == 2
+    urdf.write_text(_arm_urdf(scale=1.5))  # the same path, another robot
+    s = bench.run_grid(g, path, executor="inline", quiet=True)
+    assert (s.ran, s.skipped) == (2, 0)
+    digests = {r.problem["digests"]["urdf"] for r in bench.read_results(path)}
+    assert len(digests) == 2 and all(d.startswith("sha256:") for d in digests)
+    # a problem naming no file keeps the key it had (results files stay resumable)
+    plain = bench.ProblemSpec("fofly/Sphere-v0", {"dim": 2})
+    assert plain.to_json() == {"id": "fofly/Sphere-v0", "kwargs": {"dim": 2}}
