@@ -6,6 +6,10 @@
   or one cell they run in this process), to a Dask distributed cluster
   (``scheduler="tcp://host:port"``), or run in this process one after another
   (``executor="inline"``).  Whichever runs them, the numbers are the same.
+* Pool workers die with the bench (Linux's parent-death signal, plus a watchdog thread on
+  the parent's sentinel everywhere): a bench killed even by ``SIGKILL`` leaves no worker
+  running.  Interrupted (``KeyboardInterrupt``; the CLI turns ``SIGTERM`` into one), a
+  bench stops its workers and keeps every finished run.
 * The parent process alone writes the results file, appending each cell's runs as soon as
   the cell ends; a rerun skips the runs already there.
 * An algorithm registered in this process (``fofly.algorithms.register``) travels with its
@@ -36,13 +40,54 @@ __all__ = ["EXECUTORS", "BenchSummary", "pending_cells", "run_cell", "run_grid"]
 EXECUTORS = ("process", "inline", "dask")
 
 _IN_WORKER = False
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
-def _init_worker() -> None:
-    """Process-pool initialiser: one BLAS/OpenMP thread per worker (the pool is the
-    parallelism; torch's intra-op threads on top would oversubscribe the cores)."""
+def _die_with_parent(parent_pid: int) -> None:
+    """End this worker when the process that started it dies, even by ``SIGKILL``.
+
+    Linux: the kernel's parent-death signal (``prctl(PR_SET_PDEATHSIG, SIGKILL)``);
+    everywhere: a daemon thread waiting on the parent's sentinel (its end of a pipe, which
+    closes when the parent dies).  Without this a killed bench leaves its workers running,
+    holding the bench's stdout open.
+    """
+    import multiprocessing as mp
+    import signal
+    import threading
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no libc prctl: the watchdog below remains
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the signal was armed
+        os._exit(1)
+    parent = mp.parent_process()
+    if parent is not None and parent.sentinel is not None:
+        sentinel = parent.sentinel
+
+        def watch() -> None:
+            from multiprocessing.connection import wait
+
+            wait([sentinel])
+            os._exit(1)
+
+        threading.Thread(target=watch, name="fofly-parent-watchdog", daemon=True).start()
+
+
+def _init_worker(parent_pid: int) -> None:
+    """Process-pool initialiser: die with the parent; ignore Ctrl-C (the parent stops the
+    pool); one BLAS/OpenMP thread per worker (the pool is the parallelism; torch's intra-op
+    threads on top would oversubscribe the cores)."""
+    import signal
+
     global _IN_WORKER
     _IN_WORKER = True
+    _die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ[var] = "1"
 
@@ -145,7 +190,10 @@ def _iter_process(
     import multiprocessing as mp
 
     ex = ProcessPoolExecutor(
-        max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_init_worker
+        max_workers=workers,
+        mp_context=mp.get_context("spawn"),
+        initializer=_init_worker,
+        initargs=(os.getpid(),),
     )
     futures: list[Future] = []
     try:

@@ -6,14 +6,19 @@
 * ``fofly demo``: the paper's headline IK experiment, HMFOA vs scipy's DE, in a minute.
 
 Exit status: 0 on success, 2 for bad input (unknown names, bad numbers, a foreign or
-corrupt results file), 1 when a run fails, 130 when interrupted.
+corrupt results file), 1 when a run fails, 130 when interrupted (Ctrl-C, ``SIGINT``), 143
+when terminated (``SIGTERM``).  Interrupted or terminated, a bench keeps every finished run
+and stops its workers; rerunning the same command continues it.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Iterator, Sequence
 
 from . import bench, demo, listing, report
 from .args import UsageError
@@ -34,6 +39,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+class Terminated(KeyboardInterrupt):
+    """``SIGTERM`` received: unwound like Ctrl-C (finished runs are kept), exit status 143."""
+
+
+def _raise_terminated(signum: int, frame: object) -> None:
+    raise Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """While the command runs, ``SIGTERM`` unwinds it like Ctrl-C (main thread only)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -41,13 +67,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     from fofly.errors import FoflyError
 
     try:
-        return int(args.func(args) or 0)
+        with _sigterm_as_interrupt():
+            return int(args.func(args) or 0)
     except (UsageError, GridError, ResultsError, FoflyError) as exc:
         parser.exit(2, f"{parser.prog} {args.command}: error: {exc}\n")
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        how, status = ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
         print(
-            f"\n{parser.prog} {args.command}: interrupted; finished runs are saved, "
+            f"\n{parser.prog} {args.command}: {how}; finished runs are saved, "
             "rerun the same command to continue",
             file=sys.stderr,
         )
-        return 130
+        return status
