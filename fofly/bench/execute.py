@@ -24,6 +24,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -100,6 +101,63 @@ def _runtime_class(name: str) -> type | None:
     if info is not None and info.dist == "<runtime>":
         return algorithms.get(name)
     return None
+
+
+def _module_frame(name: str) -> tuple[str, int] | None:
+    """(file, line) where the top-level code of a module run as ``name`` (``"__main__"``,
+    or ``"__mp_main__"``: a spawned worker importing the main script) is running now."""
+    import inspect
+
+    frame = inspect.currentframe()
+    while frame is not None:
+        if frame.f_code.co_name == "<module>" and frame.f_globals.get("__name__") == name:
+            return frame.f_code.co_filename, frame.f_lineno
+        frame = frame.f_back
+    return None
+
+
+def _is_name_guarded(filename: str, line: int) -> bool | None:
+    """Whether ``line`` of the script lies under an ``if`` testing ``__name__`` (``None``:
+    the source cannot be read)."""
+    import ast
+
+    try:
+        tree = ast.parse(Path(filename).read_text(encoding="utf-8"))
+    except (OSError, SyntaxError, ValueError, UnicodeDecodeError):
+        return None
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and any(
+            isinstance(n, ast.Name) and n.id == "__name__" for n in ast.walk(node.test)
+        ):
+            body = [*node.body, *node.orelse]
+            if body and body[0].lineno <= line <= (body[-1].end_lineno or body[-1].lineno):
+                return True
+    return False
+
+
+_GUARD_HINT = (
+    'put the call under `if __name__ == "__main__":` (the worker processes, started by '
+    "spawn, import the main script again)"
+)
+
+
+def _check_main_module(pool: bool) -> None:
+    """Refuse a grid started by the main script's top-level code where workers would run it
+    again: in a spawned worker importing the script, and, before a pool starts, a script
+    whose call is not under an ``if __name__ ...`` guard."""
+    # (``multiprocessing.parent_process()`` is still None while a spawned worker imports the
+    # main script, so the module name ``__mp_main__`` it is run under tells this case)
+    if (where := _module_frame("__mp_main__")) is not None:
+        raise GridError(
+            f"run_grid was called while a worker process imported the main script "
+            f"({where[0]}, line {where[1]}): {_GUARD_HINT}"
+        )
+    where = _module_frame("__main__")
+    if pool and where is not None and _is_name_guarded(*where) is False:
+        raise GridError(
+            f"run_grid is called by the top-level code of {where[0]} (line {where[1]}), "
+            f"which every worker process would run again: {_GUARD_HINT}"
+        )
 
 
 def run_cell(cell: Cell, algo_cls: type | None = None) -> list[RunRecord]:
@@ -200,6 +258,13 @@ def _iter_process(
         futures = [ex.submit(run_cell, c, classes.get(c.algorithm.name)) for c in cells]
         for f in as_completed(futures):
             yield f.result()
+    except BrokenProcessPool:
+        for proc in list(getattr(ex, "_processes", {}).values()):
+            proc.terminate()
+        raise GridError(
+            "a worker process died before finishing its cells (killed, out of memory, or it "
+            "failed on start: see its message above); the finished runs are saved"
+        ) from None
     except BaseException:
         # interrupted or a cell failed: stop the workers now rather than wait for their
         # cells (they write nothing, so nothing is lost but the unfinished cells' work);
@@ -251,6 +316,10 @@ def run_grid(
     CPU), ``"inline"`` (this process) or ``"dask"`` (needs ``scheduler``, the address of a
     running Dask scheduler).  The grid is checked (every problem and algorithm built once)
     and the results file validated before anything runs or is written.
+
+    A script that runs the ``"process"`` executor must call this under
+    ``if __name__ == "__main__":``: its workers import the script again, and an unguarded
+    call (or a call from a worker's import) raises :class:`GridError` saying so.
     """
     if executor not in EXECUTORS:
         raise GridError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
@@ -260,6 +329,8 @@ def run_grid(
         raise GridError(f"workers must be a positive integer, got {workers!r}")
     if workers is not None and workers < 1:
         raise GridError(f"workers must be a positive integer, got {workers!r}")
+    n_pool = min(workers or os.cpu_count() or 1, len(grid.cells))
+    _check_main_module(pool=executor == "process" and n_pool > 1)
     t0 = time.perf_counter()
     check_grid(grid)
     classes = {

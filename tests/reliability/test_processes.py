@@ -96,3 +96,49 @@ def test_sigterm_is_handled_like_ctrl_c(tmp_path):
     assert data.endswith(b"\n")
     n = len(bench.read_results(path))
     assert 1 <= n < 12 and data.count(b"\n") == 1 + n  # every finished run, none cut
+
+
+_SCRIPT = """
+import sys
+sys.path.insert(0, {tests!r})
+from helpers.toy import register
+from fofly import bench
+
+register()
+grid = bench.build_grid(["toy"], ["Sphere:dim=2"], runs=2, max_iter=2, batch=1)
+{guard}
+    bench.run_grid(grid, {path!r}, workers=2, quiet=True)
+"""
+
+
+def _script(tmp_path: Path, guard: str) -> subprocess.CompletedProcess:
+    script = tmp_path / "mine.py"
+    path = tmp_path / "r.jsonl"
+    script.write_text(_SCRIPT.format(tests=str(TESTS), guard=guard, path=str(path)))
+    return subprocess.run(
+        [sys.executable, str(script)], capture_output=True, text=True, timeout=60, check=False
+    )
+
+
+def test_an_unguarded_script_is_refused_before_any_worker_starts(tmp_path):
+    done = _script(tmp_path, "if True:  # no __name__ guard")
+    assert done.returncode == 1
+    assert "GridError: run_grid is called by the top-level code of" in done.stderr
+    assert 'if __name__ == "__main__":' in done.stderr
+    assert "BrokenProcessPool" not in done.stderr and "in use" not in done.stderr
+    assert not (tmp_path / "r.jsonl").exists()
+
+
+def test_a_worker_importing_the_script_gets_one_clear_error(tmp_path):
+    # a guard that lets the workers' import through: caught in the worker, reported once
+    done = _script(tmp_path, 'if __name__ in ("__main__", "__mp_main__"):')
+    assert done.returncode == 1
+    assert "while a worker process imported the main script" in done.stderr
+    assert "GridError: a worker process died before finishing its cells" in done.stderr
+    assert "BrokenProcessPool" not in done.stderr
+
+
+def test_a_guarded_script_runs_its_pool(tmp_path):
+    done = _script(tmp_path, 'if __name__ == "__main__":  # as in the README')
+    assert done.returncode == 0, done.stderr
+    assert sorted(r.seed for r in bench.read_results(tmp_path / "r.jsonl")) == [0, 1]
