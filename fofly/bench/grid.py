@@ -195,10 +195,34 @@ class Cell:
 def run_key(algorithm: str, problem: dict[str, Any], settings: dict[str, Any], seed: int) -> str:
     """Canonical JSON key of one run (used to skip finished runs on a rerun); a problem
     naming a file is keyed by the file's content too (``problem["digests"]``)."""
+    settings = {**settings, "hyper": canonical_hyper(algorithm, settings.get("hyper", {}))}
     key = [algorithm, problem["id"], problem["kwargs"], settings, int(seed)]
     if problem.get("digests"):
         key.append(problem["digests"])
     return json.dumps(key, sort_keys=True, separators=(",", ":"))
+
+
+def canonical_hyper(algorithm: str, hyper: dict[str, Any]) -> dict[str, Any]:
+    """``hyper`` without the settings equal to the algorithm's defaults, so that
+    ``hmfoa:bound=rule21`` is the run ``hmfoa`` (unchanged if the algorithm cannot be loaded)."""
+    from .. import algorithms
+
+    try:
+        defaults = getattr(algorithms.get(algorithm), "defaults", None)
+    except Exception:  # unknown here, or a broken plugin: keep what was given
+        return dict(hyper)
+    if not isinstance(defaults, dict):
+        return dict(hyper)
+
+    def is_default(k: str, v: Any) -> bool:
+        if k not in defaults or isinstance(v, bool) != isinstance(defaults[k], bool):
+            return False
+        try:
+            return bool(v == defaults[k])
+        except (TypeError, ValueError):  # e.g. an array default
+            return False
+
+    return {k: v for k, v in hyper.items() if not is_default(k, v)}
 
 
 @dataclass
@@ -302,7 +326,8 @@ def algorithm_spec(text: str | AlgorithmSpec) -> AlgorithmSpec:
     if isinstance(text, AlgorithmSpec):
         return text
     name, hyper = parse_spec(text)
-    return AlgorithmSpec(_check_algorithm(name), hyper)
+    name = _check_algorithm(name)
+    return AlgorithmSpec(name, canonical_hyper(name, hyper))
 
 
 # -- building ------------------------------------------------------------------------------

@@ -17,9 +17,16 @@ Format (version 1)::
 * Finished runs are appended with one ``write`` + ``fsync`` per batch, under an exclusive
   lock (one bench per file).  A kill mid-write can only leave a last line without its
   newline: reading ignores it and the next append cuts it off, so a rerun recomputes that
-  run (nothing lost, nothing counted twice).  A record is committed by its newline.
-* Anything else malformed (bad JSON, a missing field, a foreign or newer file) raises
-  :class:`ResultsError` naming the line, and the file is left untouched.
+  run (nothing lost, nothing counted twice).  A last line that is a whole valid record
+  (only its newline lost) is kept, and the next bench adds the newline.
+* Every record is validated when read and before it is written: field types, values
+  (``best_f`` not NaN, ``nfev >= 0``, ``0 <= nit <= max_iter <= MAX_ITER``, a non-empty
+  finite ``best_x``), and the curve: exactly ``nit + 1`` values ending at ``best_f``, its
+  decompression capped at that length.  Anything malformed (bad JSON, a missing field, a
+  bad value, a foreign or newer file) raises :class:`ResultsError` naming the line, and the
+  file is left untouched.  :func:`read_results` also checks each record against its
+  problem and skips (with a warning on the ``fofly.bench`` logger) those that do not fit.
+* The same run twice counts once; twice with different numbers, a warning names both.
 * A new file is created and locked in one step (``O_CREAT``, ``flock``, then a check that
   the path still names the locked file), and gets its header under the lock: of two benches
   started at once on a new path, one holds the file and the other stops with
@@ -30,6 +37,8 @@ from __future__ import annotations
 
 import base64
 import json
+import logging
+import math
 import os
 import zlib
 from collections.abc import Iterable
@@ -39,7 +48,8 @@ from typing import Any
 
 import numpy as np
 
-from .grid import run_key
+from ..errors import FoflyError
+from .grid import file_digests, run_key
 
 try:  # POSIX advisory lock; without it (Windows) two benches on one file are not detected
     import fcntl
@@ -48,20 +58,27 @@ except ImportError:  # pragma: no cover - not on this platform
 
 __all__ = [
     "FORMAT",
+    "MAX_ITER",
     "VERSION",
     "ResultsError",
     "ResultsFile",
     "RunRecord",
+    "check_against_problems",
     "decode_curve",
     "encode_curve",
+    "merge_records",
     "read_results",
 ]
 
 FORMAT = "fofly-bench-results"
 VERSION = 1
+#: The most iterations a record may state (its curve holds ``nit + 1 <= MAX_ITER + 1`` values).
+MAX_ITER = 10_000_000
+
+_log = logging.getLogger("fofly.bench")
 
 
-class ResultsError(ValueError):
+class ResultsError(FoflyError, ValueError):
     """A results file that cannot be used (foreign, corrupt, newer, or in use)."""
 
 
@@ -71,9 +88,16 @@ def encode_curve(curve: Any) -> str:
     return base64.b64encode(zlib.compress(raw, 6)).decode("ascii")
 
 
-def decode_curve(text: str) -> np.ndarray:
-    """Inverse of :func:`encode_curve`."""
-    raw = zlib.decompress(base64.b64decode(text.encode("ascii"), validate=True))
+def decode_curve(text: str, max_values: int = MAX_ITER + 1) -> np.ndarray:
+    """Inverse of :func:`encode_curve`; inflates at most ``max_values`` float64 values
+    (``ValueError`` beyond: a small line cannot inflate into gigabytes)."""
+    limit = 8 * max_values
+    inflate = zlib.decompressobj()
+    raw = inflate.decompress(base64.b64decode(text.encode("ascii"), validate=True), limit + 1)
+    if len(raw) > limit or inflate.unconsumed_tail:
+        raise ValueError(f"curve holds more than {max_values} values")
+    if not inflate.eof:
+        raise ValueError("curve data is truncated")
     if len(raw) % 8:
         raise ValueError("curve bytes are not a whole number of float64 values")
     return np.frombuffer(raw, dtype="<f8").astype(np.float64)
@@ -97,6 +121,8 @@ class RunRecord:
     optimum: float | None = None
     wall_s: float = 0.0
     batch: int = 1
+    #: where the record was read from (``"path:line"``), for messages; not stored
+    source: str | None = field(default=None, compare=False, repr=False)
 
     @property
     def settings(self) -> dict[str, Any]:
@@ -125,6 +151,18 @@ class RunRecord:
             "curve": encode_curve(self.curve),
         }
 
+    @property
+    def numbers(self) -> tuple:
+        """What the run computed (everything but its wall time, batch and source)."""
+        return (
+            self.best_f,
+            tuple(self.best_x),
+            self.nfev,
+            self.nit,
+            self.curve.tobytes(),
+            self.optimum,
+        )
+
     @classmethod
     def from_json(cls, d: Any) -> RunRecord:
         """Validate and convert one parsed line (``ValueError`` naming what is wrong)."""
@@ -149,10 +187,15 @@ class RunRecord:
         problem = {"id": p["id"], "kwargs": p["kwargs"]}
         if digests:
             problem["digests"] = digests
+        _check_values(d)
         try:
-            curve = decode_curve(d["curve"])
+            curve = decode_curve(d["curve"], max_values=d["nit"] + 1)
         except (ValueError, zlib.error) as exc:
             raise ValueError(f"field 'curve' is not an encoded curve ({exc})") from None
+        if len(curve) != d["nit"] + 1:
+            raise ValueError(f"field 'curve' holds {len(curve)} values, expected nit + 1")
+        if np.isnan(curve).any() or curve[-1] != d["best_f"]:
+            raise ValueError("field 'curve' holds NaN or does not end at best_f")
         return cls(
             algorithm=d["algorithm"],
             problem=problem,
@@ -169,6 +212,30 @@ class RunRecord:
             wall_s=float(d["wall_s"]),
             batch=d["batch"],
         )
+
+
+def _check_values(d: dict[str, Any]) -> None:
+    """The value rules of a record whose fields have the right types."""
+    if not d["algorithm"]:
+        raise ValueError("field 'algorithm' is empty")
+    for k, low in (("pop_size", 1), ("max_iter", 1), ("seed", 0), ("nfev", 0), ("batch", 1)):
+        if d[k] < low:
+            raise ValueError(f"field {k!r} must be >= {low}, got {d[k]}")
+    if d["max_iter"] > MAX_ITER:
+        raise ValueError(f"field 'max_iter' must be <= {MAX_ITER}, got {d['max_iter']}")
+    if not 0 <= d["nit"] <= d["max_iter"]:
+        raise ValueError(f"field 'nit' must be in 0 .. max_iter = {d['max_iter']}, got {d['nit']}")
+    if math.isnan(d["best_f"]):
+        raise ValueError("field 'best_f' is NaN")
+    x = d["best_x"]
+    if not x or not all(
+        isinstance(v, _NUM) and not isinstance(v, bool) and math.isfinite(v) for v in x
+    ):
+        raise ValueError("field 'best_x' must be a non-empty list of finite numbers")
+    if d["optimum"] is not None and not math.isfinite(d["optimum"]):
+        raise ValueError("field 'optimum' must be finite or null")
+    if not (math.isfinite(d["wall_s"]) and d["wall_s"] >= 0):
+        raise ValueError(f"field 'wall_s' must be a finite time >= 0, got {d['wall_s']}")
 
 
 _NUM = (int, float)
@@ -202,7 +269,12 @@ def _dumps(rec: RunRecord) -> bytes:
 
 
 def _parse(path: Path, data: bytes) -> tuple[list[RunRecord], int]:
-    """Records and the length of the valid prefix (everything up to the last newline)."""
+    """Records and the length of the valid prefix.
+
+    The valid prefix ends at the last newline, or at the end of the data when the text
+    after the last newline is a whole valid record (a write whose newline was lost): that
+    record is kept.  Any other tail is a cut-off write, left out of the prefix.
+    """
     end = data.rfind(b"\n") + 1
     if end == 0:
         raise ResultsError(
@@ -212,7 +284,7 @@ def _parse(path: Path, data: bytes) -> tuple[list[RunRecord], int]:
     lines = data[:end].split(b"\n")[:-1]
     try:
         header = json.loads(lines[0])
-    except (ValueError, UnicodeDecodeError):
+    except (ValueError, UnicodeDecodeError, RecursionError):
         header = None
     if not isinstance(header, dict) or header.get("format") != FORMAT:
         raise ResultsError(
@@ -229,29 +301,102 @@ def _parse(path: Path, data: bytes) -> tuple[list[RunRecord], int]:
         if not line.strip():
             continue
         try:
-            records.append(RunRecord.from_json(json.loads(line)))
-        except (ValueError, TypeError, UnicodeDecodeError) as exc:
+            rec = RunRecord.from_json(json.loads(line))
+        except (ValueError, TypeError, UnicodeDecodeError, RecursionError) as exc:
             raise ResultsError(f"{path} line {i} is corrupt: {exc}") from None
+        rec.source = f"{path}:{i}"
+        records.append(rec)
+    tail = data[end:]
+    if tail.strip():
+        try:
+            rec = RunRecord.from_json(json.loads(tail))
+        except (ValueError, TypeError, UnicodeDecodeError, RecursionError):
+            pass  # a write cut off by a kill: not a record
+        else:
+            rec.source = f"{path}:{len(lines) + 1}"
+            records.append(rec)
+            end = len(data)
     return records, end
 
 
-def read_results(path: str | os.PathLike[str]) -> list[RunRecord]:
-    """Every complete record of a results file (a truncated last line is ignored).
+def read_results(path: str | os.PathLike[str], *, check_problems: bool = True) -> list[RunRecord]:
+    """Every valid record of a results file (a cut-off last write is ignored).
 
-    Duplicate runs (the same key twice, e.g. two files concatenated) count once.
+    Every record is validated (types, values, the curve's length ``nit + 1``, decompression
+    capped): a bad one raises :class:`ResultsError` naming its line.  With
+    ``check_problems``, each record is also checked against its problem (made once per
+    problem): records whose problem cannot be made (e.g. a missing URDF or an uninstalled
+    plugin), whose file changed since (``problem["digests"]``), or whose ``best_x`` does not
+    fit the problem's dimension are skipped, each with a warning on the ``fofly.bench``
+    logger.  The same run twice counts once; twice with different numbers, a warning names
+    both lines and the first is kept.
     """
     path = Path(path)
     if not path.is_file():
         raise ResultsError(f"no results file at {path}")
-    records, _ = _parse(path, path.read_bytes())
-    return _unique(records)
+    try:
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ResultsError(f"cannot read the results file {path}: {exc}") from None
+    records, _ = _parse(path, data)
+    records = merge_records(records)
+    return check_against_problems(records) if check_problems else records
+
+
+def merge_records(records: Iterable[RunRecord]) -> list[RunRecord]:
+    """The records with each run (key) once, the first kept; a warning for every run found
+    again with different numbers (a tampered file, or files from different machines)."""
+    seen: dict[str, RunRecord] = {}
+    for r in records:
+        first = seen.setdefault(r.key, r)
+        if first is not r and first.numbers != r.numbers:
+            _log.warning(
+                "%s and %s hold the same run (%s seed %d on %s) with different results; "
+                "keeping the first",
+                first.source or "a record",
+                r.source or "another",
+                r.algorithm,
+                r.seed,
+                r.problem["id"],
+            )
+    return list(seen.values())
+
+
+def check_against_problems(records: Iterable[RunRecord]) -> list[RunRecord]:
+    """The records that fit their problem (see :func:`read_results`); a warning for each
+    group skipped."""
+    from .grid import ProblemSpec
+
+    made: dict[str, tuple[Any, str | None]] = {}
+    kept, skipped = [], {}
+    for r in records:
+        pkey = json.dumps(r.problem, sort_keys=True)
+        if pkey not in made:
+            spec = ProblemSpec(r.problem["id"], r.problem["kwargs"])
+            why = None
+            if file_digests(spec.kwargs) != r.problem.get("digests", {}):
+                why = "a file it names has changed (or gone) since the run"
+            try:
+                problem = None if why else spec.make()
+            except Exception as exc:  # anything a problem's constructor may raise
+                problem, why = None, f"the problem cannot be made ({type(exc).__name__}: {exc})"
+            made[pkey] = (problem, why)
+        problem, why = made[pkey]
+        dim = getattr(problem, "dim", None)
+        if why is None and dim is not None and len(r.best_x) != dim:
+            why = f"best_x has {len(r.best_x)} values, the problem's dimension is {dim}"
+        if why is None:
+            kept.append(r)
+        else:
+            skipped.setdefault((r.problem["id"], why), []).append(r)
+    for (pid, why), rs in skipped.items():
+        where = ", ".join(r.source or "?" for r in rs[:3]) + (", ..." if len(rs) > 3 else "")
+        _log.warning("skipped %d record(s) of %s (%s): %s", len(rs), pid, where, why)
+    return kept
 
 
 def _unique(records: Iterable[RunRecord]) -> list[RunRecord]:
-    seen: dict[str, RunRecord] = {}
-    for r in records:
-        seen.setdefault(r.key, r)
-    return list(seen.values())
+    return merge_records(records)
 
 
 class ResultsFile:
@@ -301,10 +446,13 @@ class ResultsFile:
                 os.fsync(fd)
                 data = _header()
             records, end = _parse(self.path, data)  # raises before anything is changed
-            if end < len(data):
+            if end < len(data):  # a write cut off by a kill: cut it off
                 os.ftruncate(fd, end)
                 os.fsync(fd)
                 self.repaired = len(data) - end
+            elif not data.endswith(b"\n"):  # a whole last record lost its newline: keep it
+                _write_all(fd, b"\n")
+                os.fsync(fd)
         except OSError as exc:
             os.close(fd)
             raise ResultsError(f"cannot write the results file {self.path}: {exc}") from None
@@ -354,10 +502,28 @@ class ResultsFile:
                 new.append(r)
         if not new:
             return 0
-        _write_all(self._fd, b"".join(_dumps(r) for r in new))
-        os.fsync(self._fd)
-        self.records += new
-        return len(new)
+        good, lines, bad = [], [], None
+        for r in new:  # never write what could not be read back
+            line = _dumps(r)
+            try:
+                RunRecord.from_json(json.loads(line))
+            except (ValueError, TypeError) as exc:
+                self.keys.discard(r.key)
+                bad = bad or (r, exc)
+                continue
+            good.append(r)
+            lines.append(line)
+        if lines:
+            _write_all(self._fd, b"".join(lines))
+            os.fsync(self._fd)
+            self.records += good
+        if bad is not None:
+            r, exc = bad
+            raise ResultsError(
+                f"run {r.algorithm} seed {r.seed} on {r.problem['id']} cannot be stored "
+                f"in {self.path}: {exc}"
+            )
+        return len(good)
 
     def close(self) -> None:
         if self._fd is not None:

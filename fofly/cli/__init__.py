@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import logging
 import signal
 import sys
 import threading
@@ -60,6 +61,20 @@ def _sigterm_as_interrupt() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
+@contextlib.contextmanager
+def _warnings_to_stderr(prefix: str) -> Iterator[None]:
+    """While the command runs, the library's warnings (``fofly`` loggers) go to stderr."""
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter(f"{prefix}: warning: %(message)s"))
+    handler.setLevel(logging.WARNING)
+    logger = logging.getLogger("fofly")
+    logger.addHandler(handler)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -67,7 +82,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     from fofly.errors import FoflyError
 
     try:
-        with _sigterm_as_interrupt():
+        with _sigterm_as_interrupt(), _warnings_to_stderr(f"{parser.prog} {args.command}"):
             return int(args.func(args) or 0)
     except (UsageError, GridError, ResultsError, FoflyError) as exc:
         parser.exit(2, f"{parser.prog} {args.command}: error: {exc}\n")

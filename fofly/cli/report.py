@@ -11,11 +11,12 @@ from .args import floor, threshold
 def report(paths, out_dir, threshold, *, figures, floor, reproduction=None, fig_dir=None) -> int:
     from fofly import bench
     from fofly.bench.report import write_report
+    from fofly.bench.results import merge_records
 
     records = []
     for p in paths:
         records += bench.read_results(p)
-    records = list({r.key: r for r in reversed(records)}.values())[::-1]
+    records = merge_records(records)  # one record per run; a conflict is warned about
     kw = {} if floor is None else {"floor": floor}
     if out_dir is not None:
         written = write_report(records, out_dir, threshold=threshold, figures=figures, **kw)

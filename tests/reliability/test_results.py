@@ -3,12 +3,17 @@
 from __future__ import annotations
 
 import json
+import logging
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
 
+import numpy as np
+import pytest
+
 from fofly import bench
+from fofly.bench.results import decode_curve, encode_curve
 
 TESTS = Path(__file__).resolve().parents[1]
 
@@ -98,7 +103,7 @@ def _arm_urdf(scale: float = 1.0) -> str:
     return fofly.robots.make("yumi-left").to_urdf(length_scale=scale)
 
 
-def test_a_urdf_problem_is_keyed_by_the_files_content(toy, tmp_path):
+def test_a_urdf_problem_is_keyed_by_the_files_content(toy, tmp_path, caplog):
     urdf = tmp_path / "arm.urdf"
     urdf.write_text(_arm_urdf())
     spec = f"IK:urdf={urdf},end_link=tool,length_unit=mm,seed=0"
@@ -109,8 +114,147 @@ def test_a_urdf_problem_is_keyed_by_the_files_content(toy, tmp_path):
     urdf.write_text(_arm_urdf(scale=1.5))  # the same path, another robot
     s = bench.run_grid(g, path, executor="inline", quiet=True)
     assert (s.ran, s.skipped) == (2, 0)
-    digests = {r.problem["digests"]["urdf"] for r in bench.read_results(path)}
-    assert len(digests) == 2 and all(d.startswith("sha256:") for d in digests)
+    every = bench.read_results(path, check_problems=False)
+    digests = {r.problem["digests"]["urdf"] for r in every}
+    assert len(every) == 4 and len(digests) == 2 and all(d.startswith("sha256:") for d in digests)
+    # a report reads the new robot's runs only, and says what it left out
+    with caplog.at_level(logging.WARNING, logger="fofly.bench"):
+        now = bench.read_results(path)
+    assert [r.source.rsplit(":", 1)[1] for r in now] == ["4", "5"]
+    assert "skipped 2 record(s) of fofly/IK-v0" in caplog.text
+    assert "a file it names has changed" in caplog.text
     # a problem naming no file keeps the key it had (results files stay resumable)
     plain = bench.ProblemSpec("fofly/Sphere-v0", {"dim": 2})
     assert plain.to_json() == {"id": "fofly/Sphere-v0", "kwargs": {"dim": 2}}
+
+
+# -- trusted inputs ------------------------------------------------------------------------
+def _file(toy, tmp_path, name="r.jsonl") -> Path:
+    """A valid results file of 4 toy runs on Sphere (dim 2, 3 iterations)."""
+    path = tmp_path / name
+    g = bench.build_grid([toy], ["Sphere:dim=2", "Sphere:dim=3"], runs=2, max_iter=3)
+    bench.run_grid(g, path, executor="inline", quiet=True)
+    return path
+
+
+def _edit(path: Path, line: int, **changes) -> bytes:
+    lines = path.read_bytes().splitlines(keepends=True)
+    rec = json.loads(lines[line - 1])
+    rec.update(changes)
+    lines[line - 1] = (json.dumps(rec) + "\n").encode()
+    path.write_bytes(b"".join(lines))
+    return path.read_bytes()
+
+
+_BOMB = encode_curve(np.zeros(1_000_000))  # 8 MB of zeros in about 8 kB of text
+
+
+@pytest.mark.parametrize(
+    ("changes", "match"),
+    [
+        ({"best_f": float("nan")}, "'best_f' is NaN"),
+        ({"nfev": -5}, "'nfev' must be >= 0"),
+        ({"nit": 1_000_000}, "'nit' must be in 0 .. max_iter = 3"),
+        ({"max_iter": 10**12, "nit": 10**12}, "'max_iter' must be <="),
+        ({"curve": _BOMB}, "curve holds more than 4 values"),
+        ({"curve": encode_curve([1.0, 0.5])}, "holds 2 values, expected nit \\+ 1"),
+        ({"curve": encode_curve([1.0, 0.5, 0.2, 0.1])}, "does not end at best_f"),
+        ({"best_x": []}, "non-empty list of finite numbers"),
+        ({"best_x": [0.1, float("inf")]}, "non-empty list of finite numbers"),
+        ({"wall_s": -1.0}, "'wall_s' must be a finite time >= 0"),
+        ({"seed": -1}, "'seed' must be >= 0"),
+        ({"optimum": float("nan")}, "'optimum' must be finite"),
+        ({"problem": {"id": "fofly/Sphere-v0", "kwargs": {}, "digests": [1]}}, "digests"),
+        ({"hyper": json.loads("[" * 50 + "]" * 50)}, "wrong type"),
+    ],
+)
+def test_a_record_with_bad_values_is_refused_naming_its_line(toy, tmp_path, changes, match):
+    path = _file(toy, tmp_path)
+    data = _edit(path, 3, **changes)
+    with pytest.raises(bench.ResultsError, match=f"line 3 is corrupt: .*{match}"):
+        bench.read_results(path)
+    with pytest.raises(bench.ResultsError, match="line 3 is corrupt"):
+        bench.ResultsFile(path).open()
+    assert path.read_bytes() == data  # left untouched
+
+
+def test_deeply_nested_json_is_a_corrupt_line_not_a_crash(toy, tmp_path):
+    path = _file(toy, tmp_path)
+    path.write_bytes(path.read_bytes() + b"[" * 100_000 + b"]" * 100_000 + b"\n")
+    with pytest.raises(bench.ResultsError, match="line 6 is corrupt"):
+        bench.read_results(path)
+
+
+def test_decompression_stops_at_the_cap():
+    assert decode_curve(encode_curve([3.0, 2.0]), max_values=2).tolist() == [3.0, 2.0]
+    with pytest.raises(ValueError, match="more than 1 values"):
+        decode_curve(encode_curve([3.0, 2.0]), max_values=1)
+    with pytest.raises(ValueError, match="more than 10 values"):
+        decode_curve(_BOMB, max_values=10)
+    with pytest.raises(ValueError, match="truncated"):
+        decode_curve(encode_curve(np.arange(100.0))[:40], max_values=100)
+
+
+def test_a_run_that_cannot_be_read_back_is_not_written(toy, tmp_path):
+    path = _file(toy, tmp_path)
+    good = bench.read_results(path)[0]
+    nan = bench.RunRecord(**{**vars(good), "seed": 7, "best_f": float("nan")})
+    ok = bench.RunRecord(**{**vars(good), "seed": 8})
+    before = len(path.read_bytes().splitlines())
+    with bench.ResultsFile(path) as rf, pytest.raises(bench.ResultsError, match="seed 7"):
+        rf.append([nan, ok])
+    assert [r.seed for r in bench.read_results(path)][-1] == 8  # the good one is kept
+    assert len(path.read_bytes().splitlines()) == before + 1
+
+
+def test_a_whole_last_record_without_its_newline_is_kept(toy, tmp_path):
+    path = _file(toy, tmp_path)
+    whole = path.read_bytes()
+    path.write_bytes(whole[:-1])  # only the last newline lost
+    assert len(bench.read_results(path)) == 4
+    g = bench.build_grid([toy], ["Sphere:dim=2", "Sphere:dim=3"], runs=2, max_iter=3)
+    s = bench.run_grid(g, path, executor="inline", quiet=True)
+    assert (s.ran, s.skipped, s.repaired_bytes) == (0, 4, 0)
+    assert path.read_bytes() == whole  # the newline is back, nothing cut
+
+
+def test_conflicting_duplicates_are_reported_and_the_first_kept(toy, tmp_path, caplog):
+    path = _file(toy, tmp_path)
+    lines = path.read_bytes().splitlines(keepends=True)
+    other = json.loads(lines[2])
+    other["nfev"] += 1
+    same = lines[1]  # an exact repeat is no conflict
+    path.write_bytes(b"".join([*lines, (json.dumps(other) + "\n").encode(), same]))
+    with caplog.at_level(logging.WARNING, logger="fofly.bench"):
+        recs = bench.read_results(path)
+    assert len(recs) == 4
+    assert recs[1].nfev == other["nfev"] - 1  # line 3, the first, is kept
+    assert f"{path}:3 and {path}:6 hold the same run" in caplog.text
+    assert caplog.text.count("hold the same run") == 1
+
+
+def test_records_that_do_not_fit_their_problem_are_skipped_with_a_warning(toy, tmp_path, caplog):
+    path = _file(toy, tmp_path)
+    _edit(path, 2, best_x=[0.1, 0.2, 0.3])  # a dim-2 run with 3 coordinates
+    _edit(path, 5, problem={"id": "fofly/IK-v0", "kwargs": {"urdf": str(tmp_path / "gone")}})
+    with caplog.at_level(logging.WARNING, logger="fofly.bench"):
+        recs = bench.read_results(path)
+    assert [r.source.rsplit(":", 1)[1] for r in recs] == ["3", "4"]
+    assert "best_x has 3 values, the problem's dimension is 2" in caplog.text
+    assert "skipped 1 record(s) of fofly/IK-v0" in caplog.text
+    assert "the problem cannot be made" in caplog.text
+    assert len(bench.read_results(path, check_problems=False)) == 4
+
+
+def test_spelled_out_defaults_are_the_default_run(toy, tmp_path):
+    path = tmp_path / "r.jsonl"
+    g = bench.build_grid([toy], ["Sphere:dim=2"], runs=2, max_iter=3)
+    assert bench.run_grid(g, path, executor="inline", quiet=True).ran == 2
+    spelled = bench.build_grid(["toy:shrink=0.9"], ["Sphere:dim=2"], runs=2, max_iter=3)
+    assert spelled.cells[0].algorithm == g.cells[0].algorithm
+    assert bench.run_grid(spelled, path, executor="inline", quiet=True).skipped == 2
+    # also a spec made by hand, and a record written with the default spelled out
+    hand = bench.AlgorithmSpec("toy", {"shrink": 0.9})
+    cell = bench.Cell(hand, g.cells[0].problem, 60, 3, (0,))
+    assert cell.key(0) == g.cells[0].key(0)
+    assert bench.build_grid(["toy:shrink=0.5"], ["Sphere:dim=2"], runs=1).cells[0].algorithm.hyper
