@@ -445,7 +445,7 @@ def check_grid(grid: Grid) -> None:
         if c.problem not in problems:
             try:
                 problems[c.problem] = c.problem.make()
-            except (TypeError, ValueError) as exc:
+            except (TypeError, ValueError, OSError) as exc:  # OSError: e.g. a missing URDF
                 raise GridError(f"problem {c.problem.label}: {exc}") from None
             if getattr(problems[c.problem], "random_target", False) and (
                 c.problem.kwargs.get("seed") is None

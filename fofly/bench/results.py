@@ -40,6 +40,7 @@ import json
 import logging
 import math
 import os
+import stat
 import zlib
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -486,6 +487,9 @@ class ResultsFile:
             except BaseException:
                 os.close(fd)
                 raise
+            if not stat.S_ISREG(held.st_mode):  # e.g. /dev/full, a FIFO: never read those
+                os.close(fd)
+                raise ResultsError(f"{self.path} is not a regular file")
             if now is not None and (now.st_ino, now.st_dev) == (held.st_ino, held.st_dev):
                 return fd
             os.close(fd)  # the path was replaced or removed after we opened it: again
@@ -514,8 +518,15 @@ class ResultsFile:
             good.append(r)
             lines.append(line)
         if lines:
-            _write_all(self._fd, b"".join(lines))
-            os.fsync(self._fd)
+            try:
+                _write_all(self._fd, b"".join(lines))
+                os.fsync(self._fd)
+            except OSError as exc:  # e.g. the disk is full: a cut-off line is cut off later
+                self.keys.difference_update(r.key for r in good)
+                raise ResultsError(
+                    f"cannot append to the results file {self.path}: {exc}; the runs "
+                    "written before are kept, rerun to continue"
+                ) from None
             self.records += good
         if bad is not None:
             r, exc = bad

@@ -6,7 +6,8 @@
 * ``fofly demo``: the paper's headline IK experiment, HMFOA vs scipy's DE, in a minute.
 
 Exit status: 0 on success, 2 for bad input (unknown names, bad numbers, a foreign or
-corrupt results file), 1 when a run fails, 130 when interrupted (Ctrl-C, ``SIGINT``), 143
+corrupt results file, a missing input file, an output path that cannot be written, a full
+disk), 1 when a run fails, 130 when interrupted (Ctrl-C, ``SIGINT``), 143
 when terminated (``SIGTERM``).  Interrupted or terminated, a bench keeps every finished run
 and stops its workers; rerunning the same command continues it.
 """
@@ -86,6 +87,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return int(args.func(args) or 0)
     except (UsageError, GridError, ResultsError, FoflyError) as exc:
         parser.exit(2, f"{parser.prog} {args.command}: error: {exc}\n")
+    except OSError as exc:
+        if exc.filename is None:  # not about a path the user gave: a failure, with traceback
+            raise
+        parser.exit(2, f"{parser.prog} {args.command}: error: cannot use {exc.filename}: {exc}\n")
     except KeyboardInterrupt as exc:
         how, status = ("terminated", 143) if isinstance(exc, Terminated) else ("interrupted", 130)
         print(
