@@ -10,6 +10,9 @@
   the parent's sentinel everywhere): a bench killed even by ``SIGKILL`` leaves no worker
   running.  Interrupted (``KeyboardInterrupt``; the CLI turns ``SIGTERM`` into one), a
   bench stops its workers and keeps every finished run.
+* Workers run each cell with one BLAS/OpenMP/torch thread (``threadpoolctl``; the workers
+  are the parallelism); this process's own thread settings are never changed.  The library
+  prints nothing: what it has to say goes to the ``fofly.bench`` logger (the CLI shows it).
 * The parent process alone writes the results file, appending each cell's runs as soon as
   the cell ends; a rerun skips the runs already there.
 * An algorithm registered in this process (``fofly.algorithms.register``) travels with its
@@ -19,6 +22,8 @@
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import os
 import sys
 import time
@@ -35,12 +40,20 @@ from .grid import Cell, Grid, GridError, check_grid
 from .progress import Progress
 from .results import ResultsFile, RunRecord
 
-__all__ = ["EXECUTORS", "BenchSummary", "pending_cells", "run_cell", "run_grid"]
+__all__ = [
+    "EXECUTORS",
+    "BenchSummary",
+    "limited_threads",
+    "pending_cells",
+    "run_cell",
+    "run_grid",
+]
+
+_log = logging.getLogger("fofly.bench")
 
 #: The ways to run cells.
 EXECUTORS = ("process", "inline", "dask")
 
-_IN_WORKER = False
 _PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
@@ -81,16 +94,11 @@ def _die_with_parent(parent_pid: int) -> None:
 
 def _init_worker(parent_pid: int) -> None:
     """Process-pool initialiser: die with the parent; ignore Ctrl-C (the parent stops the
-    pool); one BLAS/OpenMP thread per worker (the pool is the parallelism; torch's intra-op
-    threads on top would oversubscribe the cores)."""
+    pool).  Each cell runs with one BLAS/OpenMP/torch thread (:func:`limited_threads`)."""
     import signal
 
-    global _IN_WORKER
-    _IN_WORKER = True
     _die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-        os.environ[var] = "1"
 
 
 def _runtime_class(name: str) -> type | None:
@@ -160,18 +168,51 @@ def _check_main_module(pool: bool) -> None:
         )
 
 
-def run_cell(cell: Cell, algo_cls: type | None = None) -> list[RunRecord]:
+@contextlib.contextmanager
+def limited_threads(threads: int | None) -> Iterator[None]:
+    """At most ``threads`` BLAS/OpenMP threads (threadpoolctl) and torch intra-op threads
+    while the block runs, restored after (``None``: no limit).  threadpoolctl limits the
+    libraries loaded when it starts: scipy's BLAS is loaded first here, and a cell makes its
+    problem (which may load torch) before entering."""
+    if threads is None:
+        yield
+        return
+    import importlib
+
+    from threadpoolctl import threadpool_limits
+
+    importlib.import_module("scipy.linalg")  # scipy's own BLAS, loaded later by algorithms
+    torch = sys.modules.get("torch")
+    before = torch.get_num_threads() if torch is not None else None
+    with threadpool_limits(limits=threads):
+        if torch is not None:
+            torch.set_num_threads(threads)
+        try:
+            yield
+        finally:
+            if torch is not None:
+                torch.set_num_threads(before)
+
+
+def run_cell(
+    cell: Cell, algo_cls: type | None = None, *, threads: int | None = None
+) -> list[RunRecord]:
     """Run one cell's seeds as one batched call; one :class:`RunRecord` per seed.
 
     ``algo_cls``: the class of an algorithm registered in the parent process only.
+    ``threads``: limit the cell to that many BLAS/OpenMP/torch threads (the pool and Dask
+    executors pass 1: their workers are the parallelism); the numbers do not change.
     """
     if algo_cls is not None:
         from .. import algorithms
 
         algorithms.register(cell.algorithm.name, algo_cls, replace=True)
-    problem = cell.problem.make()
-    if _IN_WORKER and "torch" in sys.modules:
-        sys.modules["torch"].set_num_threads(1)
+    problem = cell.problem.make()  # loads what the cell needs (e.g. torch) before the limit
+    with limited_threads(threads):
+        return _run(cell, problem)
+
+
+def _run(cell: Cell, problem: Any) -> list[RunRecord]:
     from ..runner import minimize
 
     R = len(cell.seeds)
@@ -239,7 +280,7 @@ class BenchSummary:
 
 def _iter_inline(cells: list[Cell], classes: dict[str, Any]) -> Iterator[list[RunRecord]]:
     for c in cells:
-        yield run_cell(c, classes.get(c.algorithm.name))
+        yield run_cell(c, classes.get(c.algorithm.name))  # this process: no thread limit
 
 
 def _iter_process(
@@ -255,7 +296,7 @@ def _iter_process(
     )
     futures: list[Future] = []
     try:
-        futures = [ex.submit(run_cell, c, classes.get(c.algorithm.name)) for c in cells]
+        futures = [ex.submit(run_cell, c, classes.get(c.algorithm.name), threads=1) for c in cells]
         for f in as_completed(futures):
             yield f.result()
     except BrokenProcessPool:
@@ -289,7 +330,8 @@ def _iter_dask(
     futures = []
     try:
         futures = [
-            client.submit(run_cell, c, classes.get(c.algorithm.name), pure=False) for c in cells
+            client.submit(run_cell, c, classes.get(c.algorithm.name), threads=1, pure=False)
+            for c in cells
         ]
         for f in dask_completed(futures, loop=client.loop):
             yield f.result()
@@ -343,8 +385,8 @@ def run_grid(
         n_todo = sum(len(c.seeds) for c in todo)
         skipped = grid.runs - n_todo
         prog = progress or Progress(n_todo, quiet=quiet)
-        if skipped and not quiet:
-            print(f"{skipped} of {grid.runs} runs already in {rf.path}", file=sys.stderr)
+        if skipped:
+            _log.info("%d of %d runs already in %s", skipped, grid.runs, rf.path)
         ran = 0
         if todo:
             if executor == "dask":

@@ -62,18 +62,34 @@ def _sigterm_as_interrupt() -> Iterator[None]:
         signal.signal(signal.SIGTERM, previous)
 
 
+class _Format(logging.Formatter):
+    def __init__(self, prefix: str) -> None:
+        super().__init__()
+        self.prefix = prefix
+
+    def format(self, record: logging.LogRecord) -> str:
+        level = "" if record.levelno < logging.WARNING else f"{record.levelname.lower()}: "
+        return f"{self.prefix}: {level}{record.getMessage()}"
+
+
 @contextlib.contextmanager
-def _warnings_to_stderr(prefix: str) -> Iterator[None]:
-    """While the command runs, the library's warnings (``fofly`` loggers) go to stderr."""
+def _library_messages(prefix: str, quiet: bool) -> Iterator[None]:
+    """While the command runs, the library's messages (``fofly`` loggers) go to stderr:
+    warnings always, information unless ``-q``."""
+    level = logging.WARNING if quiet else logging.INFO
     handler = logging.StreamHandler(sys.stderr)
-    handler.setFormatter(logging.Formatter(f"{prefix}: warning: %(message)s"))
-    handler.setLevel(logging.WARNING)
+    handler.setFormatter(_Format(prefix))
+    handler.setLevel(level)
     logger = logging.getLogger("fofly")
+    before = logger.level
     logger.addHandler(handler)
+    if logger.getEffectiveLevel() > level:
+        logger.setLevel(level)
     try:
         yield
     finally:
         logger.removeHandler(handler)
+        logger.setLevel(before)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -83,7 +99,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     from fofly.errors import FoflyError
 
     try:
-        with _sigterm_as_interrupt(), _warnings_to_stderr(f"{parser.prog} {args.command}"):
+        prefix, quiet = f"{parser.prog} {args.command}", getattr(args, "quiet", False)
+        with _sigterm_as_interrupt(), _library_messages(prefix, quiet):
             return int(args.func(args) or 0)
     except (UsageError, GridError, ResultsError, FoflyError) as exc:
         parser.exit(2, f"{parser.prog} {args.command}: error: {exc}\n")

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers.probe import ThreadProbe
 
 import fofly
 from fofly import bench
@@ -214,6 +215,7 @@ def test_pending_cells_keeps_only_missing_seeds(toy):
 
 
 def test_cli_in_process_local_processes_and_dask_agree(toy, tmp_path):
+    import dask
     from distributed import LocalCluster
 
     args = ["bench", "-a", "toy", "toy:shrink=0.7", "-p", *SMALL, "--runs", "3"]
@@ -221,12 +223,26 @@ def test_cli_in_process_local_processes_and_dask_agree(toy, tmp_path):
     paths = {k: tmp_path / f"{k}.jsonl" for k in ("inline", "process", "dask")}
     assert main([*args, "-o", str(paths["inline"]), "--in-process"]) == 0
     assert main([*args, "-o", str(paths["process"]), "--workers", "2"]) == 0
-    with LocalCluster(
-        n_workers=2, processes=True, threads_per_worker=1, dashboard_address=None
-    ) as cluster:
-        assert (
-            main([*args, "-o", str(paths["dask"]), "--scheduler", cluster.scheduler_address]) == 0
-        )
+    # the probe refuses to run a cell with more than one BLAS/OpenMP/torch thread
+    fofly.algorithms.register("threadprobe", ThreadProbe, replace=True)
+    try:
+        probe = bench.build_grid(["threadprobe"], SMALL, runs=1, max_iter=3)
+        bench.run_grid(probe, tmp_path / "probe-process.jsonl", workers=2, quiet=True)
+        # workers as a `dask worker` started by hand: no one-thread environment from the nanny
+        no_env = {"distributed.nanny.pre-spawn-environ": {}}
+        with (
+            dask.config.set(no_env),
+            LocalCluster(
+                n_workers=2, processes=True, threads_per_worker=2, dashboard_address=None
+            ) as cluster,
+        ):
+            address = cluster.scheduler_address
+            assert main([*args, "-o", str(paths["dask"]), "--scheduler", address]) == 0
+            bench.run_grid(probe, tmp_path / "probe-dask.jsonl", executor="dask", scheduler=address)
+    finally:
+        fofly.algorithms.unregister("threadprobe")
+    for where in ("process", "dask"):
+        assert len(bench.read_results(tmp_path / f"probe-{where}.jsonl")) == 2
     results = {k: bench.read_results(p) for k, p in paths.items()}
     assert len(results["inline"]) == 12
     assert _numbers(results["inline"]) == _numbers(results["process"]) == _numbers(results["dask"])

@@ -101,11 +101,12 @@ def test_sigterm_is_handled_like_ctrl_c(tmp_path):
 _SCRIPT = """
 import sys
 sys.path.insert(0, {tests!r})
-from helpers.toy import register
+import fofly
 from fofly import bench
+from helpers.probe import ThreadProbe  # refuses a cell with more than one BLAS thread
 
-register()
-grid = bench.build_grid(["toy"], ["Sphere:dim=2"], runs=2, max_iter=2, batch=1)
+fofly.algorithms.register("threadprobe", ThreadProbe)
+grid = bench.build_grid(["threadprobe"], ["Sphere:dim=2"], runs=2, max_iter=2, batch=1)
 {guard}
     bench.run_grid(grid, {path!r}, workers=2, quiet=True)
 """
@@ -142,3 +143,22 @@ def test_a_guarded_script_runs_its_pool(tmp_path):
     done = _script(tmp_path, 'if __name__ == "__main__":  # as in the README')
     assert done.returncode == 0, done.stderr
     assert sorted(r.seed for r in bench.read_results(tmp_path / "r.jsonl")) == [0, 1]
+
+
+def test_thread_limits_hold_inside_a_cell_only():
+    import scipy.linalg  # noqa: F401  (its BLAS too, which the limit loads first)
+    import torch
+    from threadpoolctl import threadpool_info
+
+    from fofly.bench.execute import limited_threads
+
+    def pools():
+        return [p["num_threads"] for p in threadpool_info()], torch.get_num_threads()
+
+    before = pools()
+    with limited_threads(1):
+        blas, intra = pools()
+        assert set(blas) == {1} and intra == 1
+    assert pools() == before  # the calling process keeps its settings
+    with limited_threads(None):
+        assert pools() == before
