@@ -396,10 +396,6 @@ def check_against_problems(records: Iterable[RunRecord]) -> list[RunRecord]:
     return kept
 
 
-def _unique(records: Iterable[RunRecord]) -> list[RunRecord]:
-    return merge_records(records)
-
-
 class ResultsFile:
     """A results file opened for a bench: locked, repaired, appended to run by run.
 
@@ -461,7 +457,7 @@ class ResultsFile:
             os.close(fd)
             raise
         self._fd = fd
-        self.records = _unique(records)
+        self.records = merge_records(records)
         self.keys = {r.key for r in self.records}
 
     def _open_locked(self) -> int:
