@@ -6,6 +6,13 @@
   or one cell they run in this process), to a Dask distributed cluster
   (``scheduler="tcp://host:port"``), or run in this process one after another
   (``executor="inline"``).  Whichever runs them, the numbers are the same.
+* Pool workers die with the bench (Linux's parent-death signal, plus a watchdog thread on
+  the parent's sentinel everywhere): a bench killed even by ``SIGKILL`` leaves no worker
+  running.  Interrupted (``KeyboardInterrupt``; the CLI turns ``SIGTERM`` into one), a
+  bench stops its workers and keeps every finished run.
+* Workers run each cell with one BLAS/OpenMP/torch thread (``threadpoolctl``; the workers
+  are the parallelism); this process's own thread settings are never changed.  The library
+  prints nothing: what it has to say goes to the ``fofly.bench`` logger (the CLI shows it).
 * The parent process alone writes the results file, appending each cell's runs as soon as
   the cell ends; a rerun skips the runs already there.
 * An algorithm registered in this process (``fofly.algorithms.register``) travels with its
@@ -15,11 +22,14 @@
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import os
 import sys
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,21 +40,65 @@ from .grid import Cell, Grid, GridError, check_grid
 from .progress import Progress
 from .results import ResultsFile, RunRecord
 
-__all__ = ["EXECUTORS", "BenchSummary", "pending_cells", "run_cell", "run_grid"]
+__all__ = [
+    "EXECUTORS",
+    "BenchSummary",
+    "limited_threads",
+    "pending_cells",
+    "run_cell",
+    "run_grid",
+]
+
+_log = logging.getLogger("fofly.bench")
 
 #: The ways to run cells.
 EXECUTORS = ("process", "inline", "dask")
 
-_IN_WORKER = False
+_PR_SET_PDEATHSIG = 1  # <linux/prctl.h>
 
 
-def _init_worker() -> None:
-    """Process-pool initialiser: one BLAS/OpenMP thread per worker (the pool is the
-    parallelism; torch's intra-op threads on top would oversubscribe the cores)."""
-    global _IN_WORKER
-    _IN_WORKER = True
-    for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
-        os.environ[var] = "1"
+def _die_with_parent(parent_pid: int) -> None:
+    """End this worker when the process that started it dies, even by ``SIGKILL``.
+
+    Linux: the kernel's parent-death signal (``prctl(PR_SET_PDEATHSIG, SIGKILL)``);
+    everywhere: a daemon thread waiting on the parent's sentinel (its end of a pipe, which
+    closes when the parent dies).  Without this a killed bench leaves its workers running,
+    holding the bench's stdout open.
+    """
+    import multiprocessing as mp
+    import signal
+    import threading
+
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no libc prctl: the watchdog below remains
+            pass
+    if os.getppid() != parent_pid:  # the parent died before the signal was armed
+        os._exit(1)
+    parent = mp.parent_process()
+    if parent is not None and parent.sentinel is not None:
+        sentinel = parent.sentinel
+
+        def watch() -> None:
+            from multiprocessing.connection import wait
+
+            wait([sentinel])
+            os._exit(1)
+
+        threading.Thread(target=watch, name="fofly-parent-watchdog", daemon=True).start()
+
+
+def _init_worker(parent_pid: int) -> None:
+    """Process-pool initialiser: die with the parent; ignore Ctrl-C (the parent stops the
+    pool).  Each cell runs with one BLAS/OpenMP/torch thread (:func:`limited_threads`)."""
+    import signal
+
+    _die_with_parent(parent_pid)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 def _runtime_class(name: str) -> type | None:
@@ -57,18 +111,108 @@ def _runtime_class(name: str) -> type | None:
     return None
 
 
-def run_cell(cell: Cell, algo_cls: type | None = None) -> list[RunRecord]:
+def _module_frame(name: str) -> tuple[str, int] | None:
+    """(file, line) where the top-level code of a module run as ``name`` (``"__main__"``,
+    or ``"__mp_main__"``: a spawned worker importing the main script) is running now."""
+    import inspect
+
+    frame = inspect.currentframe()
+    while frame is not None:
+        if frame.f_code.co_name == "<module>" and frame.f_globals.get("__name__") == name:
+            return frame.f_code.co_filename, frame.f_lineno
+        frame = frame.f_back
+    return None
+
+
+def _is_name_guarded(filename: str, line: int) -> bool | None:
+    """Whether ``line`` of the script lies under an ``if`` testing ``__name__`` (``None``:
+    the source cannot be read)."""
+    import ast
+
+    try:
+        tree = ast.parse(Path(filename).read_text(encoding="utf-8"))
+    except (OSError, SyntaxError, ValueError, UnicodeDecodeError):
+        return None
+    for node in ast.walk(tree):
+        if isinstance(node, ast.If) and any(
+            isinstance(n, ast.Name) and n.id == "__name__" for n in ast.walk(node.test)
+        ):
+            body = [*node.body, *node.orelse]
+            if body and body[0].lineno <= line <= (body[-1].end_lineno or body[-1].lineno):
+                return True
+    return False
+
+
+_GUARD_HINT = (
+    'put the call under `if __name__ == "__main__":` (the worker processes, started by '
+    "spawn, import the main script again)"
+)
+
+
+def _check_main_module(pool: bool) -> None:
+    """Refuse a grid started by the main script's top-level code where workers would run it
+    again: in a spawned worker importing the script, and, before a pool starts, a script
+    whose call is not under an ``if __name__ ...`` guard."""
+    # (``multiprocessing.parent_process()`` is still None while a spawned worker imports the
+    # main script, so the module name ``__mp_main__`` it is run under tells this case)
+    if (where := _module_frame("__mp_main__")) is not None:
+        raise GridError(
+            f"run_grid was called while a worker process imported the main script "
+            f"({where[0]}, line {where[1]}): {_GUARD_HINT}"
+        )
+    where = _module_frame("__main__")
+    if pool and where is not None and _is_name_guarded(*where) is False:
+        raise GridError(
+            f"run_grid is called by the top-level code of {where[0]} (line {where[1]}), "
+            f"which every worker process would run again: {_GUARD_HINT}"
+        )
+
+
+@contextlib.contextmanager
+def limited_threads(threads: int | None) -> Iterator[None]:
+    """At most ``threads`` BLAS/OpenMP threads (threadpoolctl) and torch intra-op threads
+    while the block runs, restored after (``None``: no limit).  threadpoolctl limits the
+    libraries loaded when it starts: scipy's BLAS is loaded first here, and a cell makes its
+    problem (which may load torch) before entering."""
+    if threads is None:
+        yield
+        return
+    import importlib
+
+    from threadpoolctl import threadpool_limits
+
+    importlib.import_module("scipy.linalg")  # scipy's own BLAS, loaded later by algorithms
+    torch = sys.modules.get("torch")
+    before = torch.get_num_threads() if torch is not None else None
+    with threadpool_limits(limits=threads):
+        if torch is not None:
+            torch.set_num_threads(threads)
+        try:
+            yield
+        finally:
+            if torch is not None:
+                torch.set_num_threads(before)
+
+
+def run_cell(
+    cell: Cell, algo_cls: type | None = None, *, threads: int | None = None
+) -> list[RunRecord]:
     """Run one cell's seeds as one batched call; one :class:`RunRecord` per seed.
 
     ``algo_cls``: the class of an algorithm registered in the parent process only.
+    ``threads``: limit the cell to that many BLAS/OpenMP/torch threads (the pool and Dask
+    executors pass 1: their workers are the parallelism); the numbers do not change.
     """
     if algo_cls is not None:
         from .. import algorithms
 
         algorithms.register(cell.algorithm.name, algo_cls, replace=True)
-    problem = cell.problem.make()
-    if _IN_WORKER and "torch" in sys.modules:
-        sys.modules["torch"].set_num_threads(1)
+    problem = cell.problem.make()  # loads what the cell needs (e.g. torch) before the limit
+    with limited_threads(threads):
+        return _run(cell, problem)
+
+
+def _run(cell: Cell, problem: Any) -> list[RunRecord]:
     from ..runner import minimize
 
     R = len(cell.seeds)
@@ -136,7 +280,7 @@ class BenchSummary:
 
 def _iter_inline(cells: list[Cell], classes: dict[str, Any]) -> Iterator[list[RunRecord]]:
     for c in cells:
-        yield run_cell(c, classes.get(c.algorithm.name))
+        yield run_cell(c, classes.get(c.algorithm.name))  # this process: no thread limit
 
 
 def _iter_process(
@@ -145,13 +289,23 @@ def _iter_process(
     import multiprocessing as mp
 
     ex = ProcessPoolExecutor(
-        max_workers=workers, mp_context=mp.get_context("spawn"), initializer=_init_worker
+        max_workers=workers,
+        mp_context=mp.get_context("spawn"),
+        initializer=_init_worker,
+        initargs=(os.getpid(),),
     )
     futures: list[Future] = []
     try:
-        futures = [ex.submit(run_cell, c, classes.get(c.algorithm.name)) for c in cells]
+        futures = [ex.submit(run_cell, c, classes.get(c.algorithm.name), threads=1) for c in cells]
         for f in as_completed(futures):
             yield f.result()
+    except BrokenProcessPool:
+        for proc in list(getattr(ex, "_processes", {}).values()):
+            proc.terminate()
+        raise GridError(
+            "a worker process died before finishing its cells (killed, out of memory, or it "
+            "failed on start: see its message above); the finished runs are saved"
+        ) from None
     except BaseException:
         # interrupted or a cell failed: stop the workers now rather than wait for their
         # cells (they write nothing, so nothing is lost but the unfinished cells' work);
@@ -176,7 +330,8 @@ def _iter_dask(
     futures = []
     try:
         futures = [
-            client.submit(run_cell, c, classes.get(c.algorithm.name), pure=False) for c in cells
+            client.submit(run_cell, c, classes.get(c.algorithm.name), threads=1, pure=False)
+            for c in cells
         ]
         for f in dask_completed(futures, loop=client.loop):
             yield f.result()
@@ -203,6 +358,10 @@ def run_grid(
     CPU), ``"inline"`` (this process) or ``"dask"`` (needs ``scheduler``, the address of a
     running Dask scheduler).  The grid is checked (every problem and algorithm built once)
     and the results file validated before anything runs or is written.
+
+    A script that runs the ``"process"`` executor must call this under
+    ``if __name__ == "__main__":``: its workers import the script again, and an unguarded
+    call (or a call from a worker's import) raises :class:`GridError` saying so.
     """
     if executor not in EXECUTORS:
         raise GridError(f"unknown executor {executor!r}; known: {', '.join(EXECUTORS)}")
@@ -212,6 +371,8 @@ def run_grid(
         raise GridError(f"workers must be a positive integer, got {workers!r}")
     if workers is not None and workers < 1:
         raise GridError(f"workers must be a positive integer, got {workers!r}")
+    n_pool = min(workers or os.cpu_count() or 1, len(grid.cells))
+    _check_main_module(pool=executor == "process" and n_pool > 1)
     t0 = time.perf_counter()
     check_grid(grid)
     classes = {
@@ -224,8 +385,8 @@ def run_grid(
         n_todo = sum(len(c.seeds) for c in todo)
         skipped = grid.runs - n_todo
         prog = progress or Progress(n_todo, quiet=quiet)
-        if skipped and not quiet:
-            print(f"{skipped} of {grid.runs} runs already in {rf.path}", file=sys.stderr)
+        if skipped:
+            _log.info("%d of %d runs already in %s", skipped, grid.runs, rf.path)
         ran = 0
         if todo:
             if executor == "dask":

@@ -13,10 +13,13 @@ in :data:`~fofly.bench.meta.DIM_KINDS`, and presets are data (:mod:`fofly.bench.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
+import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 from ..errors import FoflyError, UnknownNameError
@@ -95,7 +98,28 @@ class ProblemSpec:
         return fofly.make(self.id, **self.kwargs)
 
     def to_json(self) -> dict[str, Any]:
-        return {"id": self.id, "kwargs": dict(self.kwargs)}
+        """``{"id", "kwargs"}``, plus ``"digests"`` (kwarg -> SHA-256 of the file's bytes)
+        when a kwarg names a file (e.g. ``urdf=``): a run is keyed by the file's content."""
+        out: dict[str, Any] = {"id": self.id, "kwargs": dict(self.kwargs)}
+        digests = file_digests(self.kwargs)
+        if digests:
+            out["digests"] = digests
+        return out
+
+
+def file_digests(kwargs: dict[str, Any]) -> dict[str, str]:
+    """``{kwarg: "sha256:<hex>"}`` for every kwarg whose value names an existing file."""
+    out = {}
+    for k, v in kwargs.items():
+        if not isinstance(v, str) or "\n" in v or "<" in v:  # URDF text is its own content
+            continue
+        try:
+            if not os.path.isfile(v):
+                continue
+            out[k] = "sha256:" + hashlib.sha256(Path(v).read_bytes()).hexdigest()
+        except (OSError, ValueError):  # unreadable or not a usable path: keyed by its name
+            continue
+    return out
 
 
 @dataclass(frozen=True)
@@ -142,12 +166,36 @@ class Cell:
 
 
 def run_key(algorithm: str, problem: dict[str, Any], settings: dict[str, Any], seed: int) -> str:
-    """Canonical JSON key of one run (used to skip finished runs on a rerun)."""
-    return json.dumps(
-        [algorithm, problem["id"], problem["kwargs"], settings, int(seed)],
-        sort_keys=True,
-        separators=(",", ":"),
-    )
+    """Canonical JSON key of one run (used to skip finished runs on a rerun); a problem
+    naming a file is keyed by the file's content too (``problem["digests"]``)."""
+    settings = {**settings, "hyper": canonical_hyper(algorithm, settings.get("hyper", {}))}
+    key = [algorithm, problem["id"], problem["kwargs"], settings, int(seed)]
+    if problem.get("digests"):
+        key.append(problem["digests"])
+    return json.dumps(key, sort_keys=True, separators=(",", ":"))
+
+
+def canonical_hyper(algorithm: str, hyper: dict[str, Any]) -> dict[str, Any]:
+    """``hyper`` without the settings equal to the algorithm's defaults, so that
+    ``hmfoa:bound=rule21`` is the run ``hmfoa`` (unchanged if the algorithm cannot be loaded)."""
+    from .. import algorithms
+
+    try:
+        defaults = getattr(algorithms.get(algorithm), "defaults", None)
+    except Exception:  # unknown here, or a broken plugin: keep what was given
+        return dict(hyper)
+    if not isinstance(defaults, dict):
+        return dict(hyper)
+
+    def is_default(k: str, v: Any) -> bool:
+        if k not in defaults or isinstance(v, bool) != isinstance(defaults[k], bool):
+            return False
+        try:
+            return bool(v == defaults[k])
+        except (TypeError, ValueError):  # e.g. an array default
+            return False
+
+    return {k: v for k, v in hyper.items() if not is_default(k, v)}
 
 
 @dataclass
@@ -261,7 +309,8 @@ def algorithm_spec(text: str | AlgorithmSpec) -> AlgorithmSpec:
     if isinstance(text, AlgorithmSpec):
         return text
     name, hyper = parse_spec(text)
-    return AlgorithmSpec(_check_algorithm(name), hyper)
+    name = _check_algorithm(name)
+    return AlgorithmSpec(name, canonical_hyper(name, hyper))
 
 
 # -- building ------------------------------------------------------------------------------
@@ -399,7 +448,7 @@ def check_grid(grid: Grid) -> None:
         if c.problem not in problems:
             try:
                 problems[c.problem] = c.problem.make()
-            except (TypeError, ValueError) as exc:
+            except (TypeError, ValueError, OSError) as exc:  # OSError: e.g. a missing URDF
                 raise GridError(f"problem {c.problem.label}: {exc}") from None
             if getattr(problems[c.problem], "random_target", False) and (
                 c.problem.kwargs.get("seed") is None

@@ -34,11 +34,12 @@ def report(
     from fofly import bench
     from fofly.bench.presets import default_order
     from fofly.bench.report import write_report
+    from fofly.bench.results import merge_records
 
     records = []
     for p in paths:
         records += bench.read_results(p)
-    records = list({r.key: r for r in reversed(records)}.values())[::-1]
+    records = merge_records(records)  # one record per run; a conflict is warned about
     kw = {} if floor is None else {"floor": floor}
     order = list(dict.fromkeys([*(order or []), *default_order()]))
     if out_dir is not None:
