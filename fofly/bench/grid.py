@@ -297,7 +297,7 @@ def problem_spec(text: str | ProblemSpec, dim: int | None = None) -> ProblemSpec
     if dim is not None and "dim" not in kwargs:
         try:
             kind = problem_meta(pid, kwargs).kind
-        except (TypeError, ValueError) as exc:
+        except (TypeError, ValueError, OSError) as exc:
             raise GridError(f"problem {_label(name, kwargs)}: {exc}") from None
         if kind in DIM_KINDS:
             kwargs["dim"] = dim

@@ -154,12 +154,13 @@ def load_urdf_text(urdf: str | os.PathLike[str] | bytes) -> str | bytes:
     if not isinstance(urdf, (str, os.PathLike)):
         raise ArgumentTypeError(f"urdf must be URDF text or a file path, got {type(urdf).__name__}")
     name = os.fspath(urdf)
-    shown = _excerpt(name)
     if isinstance(name, bytes) or "\0" in name or "\n" in name or len(name) > 4096:
         raise FileNotFoundError(
-            f"URDF file {shown} is not a usable path (and not URDF text, which starts with '<')"
+            f"URDF file {_excerpt(name)} is not a usable path (and not URDF text, which starts "
+            "with '<')"
         )
     path = Path(name)
+    shown = repr(name)  # a usable path (<= 4096 characters) is shown whole
     try:
         found = path.is_file()
     except OSError as exc:

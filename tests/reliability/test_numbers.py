@@ -82,9 +82,8 @@ class TestBoolOptions:
         assert fofly.make("ShiftedSphere", dim=4, rotate=np.False_).rotation is None
 
     def test_the_bench_refuses_rotate_no(self):
-        grid = build_grid(["foa"], ["ShiftedSphere:rotate=no"], runs=1, max_iter=1, dim=4)
         with pytest.raises(GridError, match="rotate must be True or False, got 'no'"):
-            check_grid(grid)
+            check_grid(build_grid(["foa"], ["ShiftedSphere:rotate=no"], runs=1, max_iter=1, dim=4))
 
     @pytest.mark.parametrize("seed", [-1, 2.5, "3"])
     def test_shift_seed_must_be_a_non_negative_integer(self, seed):
