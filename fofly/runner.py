@@ -175,9 +175,8 @@ def minimize(
             raise
         known = ", ".join(sorted(accepted)) or "none"
         raise ArgumentTypeError(
-            f"unknown hyper-parameter(s) {sorted(options)}: not a hyper-parameter of "
-            f"{getattr(cls, '__name__', 'the algorithm')} (accepted: {known}) nor a setting "
-            f"of the problem ({exc})"
+            f"unknown hyper-parameter(s) or problem setting(s) among {sorted(options)}: "
+            f"{getattr(cls, '__name__', 'the algorithm')} accepts {known}; the problem said: {exc}"
         ) from None
     if callback is not None and not callable(callback):
         raise ArgumentTypeError(f"callback must be callable, got {callback!r}")

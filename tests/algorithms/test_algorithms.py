@@ -127,7 +127,7 @@ def test_defaults_are_the_documented_ones(name):
     algo = cls(fofly.make("Sphere", dim=3), max_iter=2)
     assert algo.pop_size == 60  # the paper's benchmark setting
     assert algo.max_iter == 2
-    assert algo.params == {**cls.defaults, **algo.params}
+    assert algo.params == cls.defaults  # the defaults, normalised by check_params unchanged
     assert set(algo.params) == set(cls.defaults)
     algo.close()
 
@@ -215,8 +215,22 @@ def test_tell_errors_are_specific():
     moved[1, 0, 2] += 1e-9
     with pytest.raises(ValueError, match="X differs from the candidates returned by the last ask"):
         algo.tell(moved, F)
+    with pytest.raises(ValueError, match=r"F must be real numbers .*complex"):
+        algo.tell(X, F + 1e-3j)  # 0.1 dropped the imaginary part
+    with pytest.raises(ValueError, match=r"F must be real numbers .*dtype <U"):
+        algo.tell(X, F.astype(str))  # 0.1 parsed the strings as numbers
     algo.tell(X, F)  # still accepted after the refused tells
     assert algo.nfev.tolist() == [4, 4]
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_a_box_whose_width_overflows_is_refused(name):
+    """0.1: bounds = +-1e308 made every algorithm ask non-finite points."""
+    with pytest.raises(ValueError, match="upper - lower overflows float64 in dimension 0"):
+        fofly.algorithms.make(name, bounds=([-1e308, 0.0], [1e308, 1.0]), pop_size=6)
+    algo = fofly.algorithms.make(name, bounds=([-1e307, 0.0], [1e307, 1.0]), pop_size=6)
+    assert np.isfinite(algo.ask()).all()  # a wide box that does not overflow still works
+    algo.close()
 
 
 def test_ask_after_the_run_is_complete():

@@ -136,5 +136,136 @@ def test_bad_arguments():
         fofly.minimize("Sphere", inst, max_iter=5)
     with pytest.raises(TypeError, match="callback must be callable"):
         fofly.minimize("Sphere", "foa", max_iter=2, callback=3)
-    with pytest.raises(TypeError, match=r"unknown hyper-parameter\(s\) \['omega'\]"):
+    with pytest.raises(TypeError, match=r"unknown hyper-parameter\(s\) .*\['omega'\]"):
         fofly.minimize("Sphere", "foa", omega=0.3)
+    with pytest.raises(TypeError, match=r"unknown hyper-parameter\(s\) \['omega'\]"):
+        fofly.minimize(fofly.make("Sphere"), "foa", omega=0.3)  # a problem: all go to FOA
+
+
+# -- plain functions, problem settings, x0, stopping rules, progress, plot -----------------
+def _sphere(X):
+    return (np.asarray(X) ** 2).sum(-1)
+
+
+BOX = ([-2.0, -1.0, 0.5], [2.0, 3.0, 4.0])
+
+
+def test_a_plain_vectorised_function_is_minimised_like_a_problem():
+    res = fofly.minimize(_sphere, "hmfoa", bounds=BOX, pop_size=6, max_iter=10, seed=1)
+    assert res.problem.kind == "custom" and res.problem.name == "_sphere"
+    ref = fofly.minimize(
+        fofly.envs.Problem.from_function(_sphere, BOX), "hmfoa", pop_size=6, max_iter=10, seed=1
+    )
+    assert res.fun == ref.fun == _sphere(res.x) and res.nfev == 6 * 11
+
+
+def test_a_one_point_function_with_vectorize_false_gives_the_same_run():
+    calls = []
+
+    def f(x):
+        calls.append(x.shape)
+        return float((x**2).sum())
+
+    one = fofly.minimize(f, "foa", bounds=BOX, vectorize=False, pop_size=5, max_iter=4, seed=2)
+    batch = fofly.minimize(_sphere, "foa", bounds=BOX, pop_size=5, max_iter=4, seed=2)
+    assert set(calls) == {(3,)} and len(calls) == 5 * 5
+    assert one.fun == batch.fun and np.array_equal(one.history, batch.history)
+
+
+def test_from_function_refuses_bad_functions_and_boxes():
+    with pytest.raises(TypeError, match="needs bounds="):
+        fofly.minimize(_sphere, "foa")
+    with pytest.raises(TypeError, match="bounds= is for a plain function"):
+        fofly.minimize("Sphere", "foa", bounds=BOX)
+    p = fofly.envs.Problem.from_function(lambda X: X, BOX)  # returns (..., dim)
+    with pytest.raises(ValueError, match=r"returned shape \(2, 3\) for X of shape \(2, 3\)"):
+        p.evaluate(np.ones((2, 3)))
+    q = fofly.envs.Problem.from_function(lambda x: "one", BOX, vectorize=False)
+    with pytest.raises(ValueError, match="must return real numbers"):
+        q.evaluate(np.ones(3))
+    with pytest.raises(ValueError, match="overflows float64"):
+        fofly.minimize(_sphere, "foa", bounds=([-1e308] * 2, [1e308] * 2))
+
+
+def test_problem_settings_go_to_the_problem_and_hyper_parameters_to_the_algorithm():
+    res = fofly.minimize("Sphere", "foa", dim=4, h=0.5, pop_size=5, max_iter=3, seed=0)
+    assert res.problem.dim == 4 and res.algorithm.params["h"] == 0.5
+    with pytest.raises(TypeError, match=r"among \['dim', 'omega'\]: FOA accepts bound, h, step"):
+        fofly.minimize("Sphere", "foa", dim=4, omega=0.3)
+
+
+def test_x0_starts_the_algorithms_that_use_one_and_is_refused_by_the_others():
+    x0 = np.array([1.5, 2.5, 3.5])
+    algo = fofly.algorithms.make("lgms-foa", bounds=BOX, pop_size=5, max_iter=3, seed=0, x0=x0)
+    assert np.array_equal(algo.ask(), x0[None])  # the incumbent start point
+    h = fofly.algorithms.make("hmfoa", bounds=BOX, pop_size=5, max_iter=3, seed=0, x0=x0)
+    assert np.array_equal(h.ask()[0], x0)  # fly 1 of Step 1
+    de = fofly.minimize(_sphere, "scipy-de", bounds=BOX, pop_size=6, max_iter=2, seed=0, x0=x0)
+    assert np.array_equal(de.algorithm.results[0].population[0].shape, (3,))
+    with pytest.raises(TypeError, match="does not use x0"):
+        fofly.minimize(_sphere, "foa", bounds=BOX, x0=x0)
+    with pytest.raises(ValueError, match="inside the box"):
+        fofly.minimize(_sphere, "hmfoa", bounds=BOX, x0=[9.0, 0.0, 1.0])
+
+
+def test_x0_reaches_scipy_de_as_its_first_member():
+    x0 = np.array([0.1, -0.2, 0.6])
+    algo = fofly.algorithms.make("scipy-de", bounds=BOX, pop_size=6, max_iter=2, seed=3, x0=x0)
+    assert np.allclose(algo.ask()[0], x0, rtol=0, atol=1e-15)
+    algo.close()
+
+
+def test_target_stops_once_every_run_reached_it():
+    res = fofly.minimize("Sphere", "hmfoa", dim=4, pop_size=6, seed=[1, 2], runs=2, target=1e-3)
+    assert res.success and (res.fun <= 1e-3).all() and (res.nit < 1000).all()
+    assert "reached target = 0.001" in res.message
+    assert (res.history[:, -2] > 1e-3).any()  # it stopped at the first iteration that did
+
+
+def test_ftol_stops_once_the_best_so_far_stalls():
+    res = fofly.minimize("Sphere", "lgms-foa", dim=4, pop_size=6, seed=0, ftol=1e-12, ftol_iter=5)
+    h = res.history
+    assert res.success and res.nit < 1000 and "converged" in res.message
+    assert h[-6] - h[-1] <= 1e-12 * max(1.0, abs(h[-1]))
+
+
+def test_progress_shows_a_tqdm_bar_on_stderr(capsys):
+    fofly.minimize("Sphere", "foa", pop_size=5, max_iter=7, seed=0, progress=True)
+    err = capsys.readouterr().err
+    assert "FOA" in err and "7/7" in err and "best=" in err and "nfev=40" in err
+
+
+def test_the_result_carries_the_curves_a_plot_needs_and_plot_calls_plot_result(monkeypatch):
+    import sys
+    import types
+
+    res = fofly.minimize("Sphere", "foa", dim=3, pop_size=5, max_iter=6, seed=[1, 2], runs=2)
+    assert res.history_nfev.shape == res.history.shape == (2, 7)
+    assert (
+        res.history_nfev[:, 0].tolist() == [5, 5] and res.history_nfev[:, -1].tolist() == [35] * 2
+    )
+    assert res.optimum == 0.0
+    fake = types.ModuleType("fofly.plotting")
+    fake.plot_result = lambda result, **kw: ("figure", result, kw)
+    monkeypatch.setitem(sys.modules, "fofly.plotting", fake)
+    assert res.plot(log=True) == ("figure", res, {"log": True})
+
+
+class _Bowl(fofly.envs.Problem):
+    def __init__(self):
+        super().__init__([-1.0, -1.0], [1.0, 1.0], optimum=0.0)
+
+    def fitness(self, X):
+        return (X**2).sum(-1)
+
+
+def test_the_public_fitness_hook_and_the_deprecated_private_one():
+    assert _Bowl().evaluate(np.array([0.5, 0.5])) == 0.5
+    with pytest.warns(DeprecationWarning, match="rename it to the public hook fitness"):
+
+        class Old(fofly.envs.Problem):
+            def _fitness(self, X):
+                return (X**2).sum(-1)
+
+    old = Old([-1.0, -1.0], [1.0, 1.0])
+    assert old.evaluate(np.array([0.5, 0.5])) == 0.5
