@@ -46,7 +46,8 @@ def _finish(algo, problem):
 
 def _same_trace(a, b):
     return len(a) == len(b) and all(
-        np.array_equal(xa, xb) and np.array_equal(fa, fb) for (xa, fa), (xb, fb) in zip(a, b, strict=True)
+        np.array_equal(xa, xb) and np.array_equal(fa, fb)
+        for (xa, fa), (xb, fb) in zip(a, b, strict=True)
     )
 
 
