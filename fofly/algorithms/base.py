@@ -453,21 +453,8 @@ class Algorithm:
         if self._pending is None:
             raise RuntimeError("tell() without a pending ask(): call ask() first")
         P = self._pending
-        X = np.asarray(_to_numpy(X))
-        F = np.asarray(_to_numpy(F))
-        if X.dtype.kind not in "fiu":
-            raise ValueError(f"X must be real numbers, got dtype {X.dtype}")
-        if F.dtype.kind not in "fiu":
-            raise ValueError(
-                f"F must be real numbers (the fitness), got dtype {F.dtype}"
-                + (
-                    " (complex: is the objective returning complex values?)"
-                    if F.dtype.kind == "c"
-                    else ""
-                )
-            )
-        X = X.astype(np.float64, copy=False)
-        F = F.astype(np.float64, copy=False)
+        X = _real(X, "X")
+        F = _real(F, "F")
         if not self.batched:
             X, F = X[None], F[None]
         if X.shape != P.shape:
@@ -876,6 +863,17 @@ def _copy(v: Any) -> Any:
     if isinstance(v, dict):
         return {k: _copy(x) for k, x in v.items()}
     return v
+
+
+def _real(a: Any, what: str) -> np.ndarray:
+    """``a`` as a float64 array; ``ValueError`` unless it holds real numbers (no complex/str)."""
+    if type(a) is np.ndarray and a.dtype == np.float64:  # the common case, no copy
+        return a
+    a = np.asarray(_to_numpy(a))
+    if a.dtype.kind not in "fiu":
+        hint = " (complex values: the imaginary part would be lost)" if a.dtype.kind == "c" else ""
+        raise ValueError(f"{what} must be real numbers, got dtype {a.dtype}{hint}")
+    return a.astype(np.float64, copy=False)
 
 
 def _to_numpy(F: Any) -> Any:

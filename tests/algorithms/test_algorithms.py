@@ -215,9 +215,9 @@ def test_tell_errors_are_specific():
     moved[1, 0, 2] += 1e-9
     with pytest.raises(ValueError, match="X differs from the candidates returned by the last ask"):
         algo.tell(moved, F)
-    with pytest.raises(ValueError, match=r"F must be real numbers .*complex"):
+    with pytest.raises(ValueError, match=r"F must be real numbers, got dtype complex128 \(complex"):
         algo.tell(X, F + 1e-3j)  # 0.1 dropped the imaginary part
-    with pytest.raises(ValueError, match=r"F must be real numbers .*dtype <U"):
+    with pytest.raises(ValueError, match=r"F must be real numbers, got dtype <U"):
         algo.tell(X, F.astype(str))  # 0.1 parsed the strings as numbers
     algo.tell(X, F)  # still accepted after the refused tells
     assert algo.nfev.tolist() == [4, 4]
