@@ -324,8 +324,10 @@ class FunctionProblem(Problem):
         self.vectorize = vectorize
 
     def fitness(self, X: Any) -> Any:
-        if is_torch(X):
-            X = X.cpu().numpy()
+        if is_torch(X):  # f gets numpy; the caller gets torch back, on X's device
+            import torch
+
+            return torch.as_tensor(self.fitness(X.cpu().numpy()), device=X.device)
         if self.vectorize:
             F = np.asarray(self.function(X))
         else:

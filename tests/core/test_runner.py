@@ -159,6 +159,14 @@ def test_a_plain_vectorised_function_is_minimised_like_a_problem():
     assert res.fun == ref.fun == _sphere(res.x) and res.nfev == 6 * 11
 
 
+def test_a_function_problem_takes_torch_and_gives_torch_back():
+    import torch
+
+    p = fofly.envs.Problem.from_function(_sphere, BOX)
+    F = p.evaluate(torch.zeros(4, 3, dtype=torch.float64) + 1.0)
+    assert torch.is_tensor(F) and F.dtype == torch.float64 and F.tolist() == [3.0] * 4
+
+
 def test_a_one_point_function_with_vectorize_false_gives_the_same_run():
     calls = []
 
