@@ -6,7 +6,8 @@ the generation's best fly when it improves strictly on ``f*`` ("vision").  Gener
 initial one) moves the swarm unconditionally and is iteration 0; generations 1..T are the
 iterations, so a run costs ``m (T + 1)`` evaluations (docs/spec.md §9).
 
-Each generation draws its random numbers with one generator call per run.
+Each generation draws its random numbers with one generator call per run.  The swarm lives
+in smell space (``S = 1 / Dist``), so these algorithms take no ``x0``.
 """
 
 from __future__ import annotations

@@ -18,7 +18,8 @@ a factor of about 3 [NUM].
 * ``X_Av`` is a mean of in-box points, hence in the box; a clip guards round-off only.
 * ``match_budget=True`` generates ``m - 1`` flies so that a generation costs exactly ``m``
   evaluations (the spec's budget-matched variant); default ``False`` (``m`` flies + ``X_Av``).
-* ``start="best-fly"`` (as LGMS-FOA's option) is offered for symmetry [INTERP].
+* ``start="best-fly"`` (as LGMS-FOA's option) is offered for symmetry [INTERP]; ``x0``
+  (optional) replaces the random start point, as in LGMS-FOA.
 
 Evaluations: ``1 + (m + 1)(T + 1)`` (``1 + m (T + 1)`` with ``match_budget=True``).
 """

@@ -23,6 +23,9 @@ Choices, each labelled:
   applied to the flies and, [INTERP], to the start point (which lies outside a box that
   does not contain the origin region ``n * [L, U]``).
 
+``x0`` (optional) replaces the random start point (evaluated as the incumbent with
+``start="incumbent"``; the swarm location without evaluation with ``"best-fly"``).
+
 Evaluations: ``1 + m (T + 1)`` with the incumbent start (the incumbent and generation 0 are
 iteration 0).
 """
