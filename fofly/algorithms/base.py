@@ -781,19 +781,35 @@ class Algorithm:
             elif (cls.name or cls.__name__) != doc["algorithm"]:
                 raise CheckpointError(f"{str(path)!r} holds {doc['algorithm']!r}, not {cls.name!r}")
             params = _from_json(doc["params"], members)
+            state = _from_json(doc["state"], members)
             algo = target(
                 bounds=(doc["lower"], doc["upper"]),
                 pop_size=doc["pop_size"],
                 max_iter=doc["max_iter"],
                 runs=doc["runs"],
+                seed=_generators_like(state, doc["runs"]),
                 x0=doc.get("x0"),
                 **params,
             )
-            state = _from_json(doc["state"], members)
         except KeyError as exc:
             raise CheckpointError(f"{str(path)!r} lacks the entry {exc}") from None
         algo.load_state_dict(state)
         return algo
+
+
+def _generators_like(state: Any, runs: int | None) -> Any:
+    """Fresh generators of the saved bit-generator kinds (PCG64, Philox, ...), else None."""
+    states = state.get("rng") if isinstance(state, dict) else None
+    if not isinstance(states, list) or len(states) != (1 if runs is None else runs):
+        return None  # the load refuses it with the reason
+    kinds = [
+        getattr(np.random, str(s.get("bit_generator")), None) for s in states if isinstance(s, dict)
+    ]
+    if len(kinds) != len(states) or not all(
+        isinstance(k, type) and issubclass(k, np.random.BitGenerator) for k in kinds
+    ):
+        return None
+    return [np.random.Generator(k()) for k in kinds]
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

@@ -177,3 +177,12 @@ def test_the_scipy_de_checkpoint_does_not_grow_with_the_run(tmp_path):
     X, Y = algo.ask(), resumed.ask()
     assert np.array_equal(X, Y)
     algo.close(), resumed.close()
+
+
+def test_a_run_on_another_bit_generator_is_saved_and_loaded(tmp_path, problem):
+    seeds = [np.random.Generator(np.random.Philox(3)), np.random.Generator(np.random.Philox(4))]
+    a = fofly.algorithms.make("hmfoa", problem, seed=seeds, **KW)
+    _steps(a, problem, 3)
+    b = Algorithm.load(a.save(tmp_path / "philox.npz"))
+    assert type(b.rngs[0].bit_generator) is np.random.Philox
+    assert _same_trace(_finish(a, problem), _finish(b, problem))
