@@ -142,6 +142,8 @@ class _Checker:
         for key in ("display_name", "description"):
             if not isinstance(getattr(cls, key), str):
                 self.fail(f"{key} must be a str, got {getattr(cls, key)!r}")
+        if not cls.display_name:
+            self.fail("display_name must not be empty (it defaults to name)")
         if "\n" in cls.description:
             self.fail(f"description must be one line, got {cls.description!r}")
         if not (cls.paper is None or isinstance(cls.paper, str)):

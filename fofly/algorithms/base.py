@@ -258,7 +258,8 @@ class Algorithm:
 
     #: registry name, e.g. ``"hmfoa"``
     name: ClassVar[str] = ""
-    #: name shown in tables, plots and ``fofly list`` (defaults to ``name``)
+    #: name shown in tables, plots and ``fofly list`` (a class that sets ``name`` but not
+    #: this gets ``display_name = name``)
     display_name: ClassVar[str] = ""
     #: one line saying what the algorithm is
     description: ClassVar[str] = ""
@@ -294,6 +295,8 @@ class Algorithm:
         cls._legacy = cls.observe is Algorithm.observe and cls._tell is not Algorithm._tell
         if "_init_tells" in cls.__dict__ and "init_tells" not in cls.__dict__:
             cls.init_tells = cls.__dict__["_init_tells"]
+        if "name" in cls.__dict__ and not cls.__dict__.get("display_name"):
+            cls.display_name = cls.name  # a class that names itself is shown by that name
 
     def __init__(
         self,

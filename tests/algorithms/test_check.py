@@ -7,6 +7,7 @@ from typing import ClassVar
 import numpy as np
 import pytest
 
+import fofly
 from fofly.algorithms import Algorithm, StateField
 from fofly.testing import CheckProblem, check_algorithm
 
@@ -161,6 +162,29 @@ def test_a_plugin_written_against_0_1_still_works_with_a_deprecation_warning():
     check_algorithm(Legacy)
     algo = Legacy(CheckProblem(), pop_size=4, max_iter=3, seed=0, runs=2)
     assert algo._R == algo.runs == 2 and algo._rngs is algo.rngs
+
+
+def test_metadata_of_every_builtin_and_the_display_name_default():
+    shown = {
+        "foa": "FOA",
+        "ifoa": "IFOA",
+        "sfoa": "SFOA",
+        "lgms-foa": "LGMS-FOA",
+        "ae-lgms-foa": "AE-LGMS-FOA",
+        "hmfoa": "HMFOA",
+        "scipy-de": "scipy-DE",
+    }
+    for name, display in shown.items():
+        cls = fofly.algorithms.get(name)
+        assert cls.display_name == display
+        assert cls.description and "\n" not in cls.description
+        assert isinstance(cls.paper, str) and cls.default_pop_size == 60
+    assert fofly.algorithms.get("hmfoa").paper.startswith("J. Shi, Y. Mao")
+
+    class Unnamed(Uniform):
+        name = "unnamed"
+
+    assert Unnamed.display_name == "unnamed" and Uniform.display_name == "Uniform"
 
 
 def test_an_algorithm_on_the_contract_cannot_set_nit():
