@@ -12,7 +12,8 @@ The README section "Writing an optimiser" walks through one.
   names are a ``TypeError`` listing the accepted ones).
 * ``runs=R`` holds R independent runs as one batched state: ``ask()`` returns candidates of
   shape ``(R, n, dim)`` and ``tell`` takes fitness ``(R, n)``; with ``runs=None`` the run
-  axis is dropped from what the user sees (``(n, dim)``, ``(n,)``, a float ``best_f``).
+  axis is dropped from what the user sees (``(n, dim)``, ``(n,)``, a float ``best_f``):
+  ``runs`` is then 1 and ``batched`` false.
   ``n`` may change between asks (an initialisation step, HMFOA's one fly at a time).
 * Seeds follow :func:`fofly._seeding.run_generators`: one ``Generator`` per run, so batched
   runs equal the same seeds run one at a time.

@@ -60,7 +60,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from ._bounds import check_bound, clip, rule21
-from .base import Algorithm, StateField, _choice
+from .base import Algorithm, CheckpointError, StateField, _choice
 
 __all__ = ["HMFOA"]
 
@@ -147,7 +147,7 @@ class HMFOA(Algorithm):
     def derive(self) -> None:
         R, m, D = self.runs, self.pop_size, self.dim
         if self._u is not None and self._u.shape[2] != self._uniforms_per_fly():
-            raise ValueError(f"state['_u'] must have {self._uniforms_per_fly()} per fly")
+            raise CheckpointError(f"state['_u'] must hold {self._uniforms_per_fly()} per fly")
         self._n3 = D if self.params["rand3"] == "vector" else 1  # width of rand3
         self._n5 = D if self.params["rand5"] == "vector" else 1  # width of rand5
         self._rule21 = self.params["bound"] == "rule21"

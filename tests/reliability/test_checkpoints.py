@@ -186,3 +186,14 @@ def test_a_run_on_another_bit_generator_is_saved_and_loaded(tmp_path, problem):
     b = Algorithm.load(a.save(tmp_path / "philox.npz"))
     assert type(b.rngs[0].bit_generator) is np.random.Philox
     assert _same_trace(_finish(a, problem), _finish(b, problem))
+
+
+def test_hmfoa_refuses_uniforms_of_the_wrong_width_mid_iteration(problem):
+    a = fofly.algorithms.make("hmfoa", problem, seed=[1, 2], **KW)
+    _steps(a, problem, 3)  # Step 1, then two flies of iteration 1
+    sd = a.state_dict()
+    before = _dump(sd)
+    bad = {**sd, "state": {**sd["state"], "_u": sd["state"]["_u"][:, :, :-1]}}
+    with pytest.raises(CheckpointError, match="_u'] must hold 13 per fly"):
+        a.load_state_dict(bad)
+    assert _dump(a.state_dict()) == before
