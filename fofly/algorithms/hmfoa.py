@@ -29,24 +29,23 @@ Choices, each labelled:
   lists "rand1, rand2, rand3, rand4 and rand6" among the scalar draws and never defines
   rand5) [NUM, docs/spec.md §7].  Only this reading gives back the paper's whole Table 3
   column, f2 = 0 included (docs/spec.md §10.2): a scalar rand5 puts every restart
-  ``L + rand5 (U - L)`` on the box diagonal, which holds every Table 2 optimum, and a scalar
-  rand3 keeps ``Pb_g * rand3`` on the ray through Pb_g.  Neither is translation invariant:
-  on shifted functions the runs end at the diagonal's best point.
+  ``L + rand5 (U - L)`` on the box diagonal, which holds every Table 2 optimum, and with a
+  scalar rand3 as well every personal best ends on that diagonal.  This is not translation
+  invariant: on a shifted function the runs end at the diagonal's best point.
   ``rand3="vector", rand5="vector"`` (a D-vector each) is the **translation-fair variant**
-  (the reading of fofly 0.1): no diagonal, no ray; it ends near 28 on f2 and leaves some
-  Ackley / Schaffer runs stalled (docs/spec.md §7's table).  The readings do *not* behave
-  alike; the IK problem does not tell them apart.
+  (the reading of fofly 0.1): its restarts are uniform in the box; it ends near 28 on f2 and
+  leaves some Ackley / Schaffer runs stalled (docs/spec.md §7's table).  In every reading
+  ``Pb_g * rand3`` remains a contraction towards the origin (docs/spec.md §7, known flaws).
+  The readings do *not* behave alike; the IK problem does not tell them apart.
 * [INTERP] Step 1's ``g`` is the first minimiser.
 * ``bound="rule21"`` (eq. 21, the paper's) by default; ``"clip"`` is an option.  A final
   clip guards floating-point round-off only.
 * Randomness: all uniforms an iteration needs are drawn per run at its start, in one call
   (per fly: rand1, rand2, rand4, two for r1/r2, one D-vector serving as rand3 or rand5 --
   the two cases exclude each other; a scalar reading uses its first entry -- and the D
-  rand6 of eq. 21).  ``r1, r2`` are mapped at
-  use time, with ``g`` as it is then: ``a = floor(u1 K)``, ``b = floor(u2 (K - 1))``,
+  rand6 of eq. 21).  ``r1, r2`` are mapped at use time, with ``g`` as it is then: ``a = floor(u1 K)``, ``b = floor(u2 (K - 1))``,
   ``b += (b >= a)`` over the ``K`` allowed indices in increasing order, so the pair is
   exactly uniform with a real-time ``g``.
-
 * ``x0`` (optional) replaces fly 1 of Step 1 (the other flies are drawn as usual).
 
 Evaluations: ``m (T + 1)``; needs ``m >= 4``.
