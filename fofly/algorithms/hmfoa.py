@@ -43,9 +43,9 @@ Choices, each labelled:
 * Randomness: all uniforms an iteration needs are drawn per run at its start, in one call
   (per fly: rand1, rand2, rand4, two for r1/r2, one D-vector serving as rand3 or rand5 --
   the two cases exclude each other; a scalar reading uses its first entry -- and the D
-  rand6 of eq. 21).  ``r1, r2`` are mapped at use time, with ``g`` as it is then: ``a = floor(u1 K)``, ``b = floor(u2 (K - 1))``,
-  ``b += (b >= a)`` over the ``K`` allowed indices in increasing order, so the pair is
-  exactly uniform with a real-time ``g``.
+  rand6 of eq. 21).  ``r1, r2`` are mapped at use time, with ``g`` as it is then:
+  ``a = floor(u1 K)``, ``b = floor(u2 (K - 1))``, ``b += (b >= a)`` over the ``K`` allowed
+  indices in increasing order, so the pair is exactly uniform with a real-time ``g``.
 * ``x0`` (optional) replaces fly 1 of Step 1 (the other flies are drawn as usual).
 
 Evaluations: ``m (T + 1)``; needs ``m >= 4``.
