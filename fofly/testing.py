@@ -22,8 +22,8 @@ It raises ``AssertionError`` naming the first broken rule, and checks that
 * ``state_dict()`` holds plain data only (arrays, numbers, strings, lists/dicts; no
   pickle) that matches the declared ``state_fields``, and a fresh instance that loads it --
   between iterations or between an ``ask()`` and its ``tell()``, as it is, after a JSON
-  round trip, or through a checkpoint file (``save`` / ``load``; these two need the typed
-  ``state_fields``, not 0.1's ``_state_keys``) -- continues to the
+  round trip (for the typed ``state_fields``, not 0.1's ``_state_keys``), or through a
+  checkpoint file (``save`` / ``load``) -- continues to the
   identical result; a refused load (a truncated generator list) leaves the instance as it was;
 * bad input is refused with a clear error and leaves the run intact: ``tell()`` with the
   wrong shape, NaN fitness or candidates that were not asked (``ValueError``), ``tell()``
@@ -245,7 +245,7 @@ class _Checker:
         half = max(1, len(reference) // 2)
         ways = [(False, "dict"), (True, "dict"), (False, "json"), (True, "file")]
         if not self.cls.state_fields and getattr(self.cls, "_state_keys", ()):
-            ways = ways[:2]  # 0.1's untyped _state_keys: JSON turns its arrays into lists
+            del ways[2]  # 0.1's untyped _state_keys: JSON turns its arrays into lists
         for pending, how in ways:
             a = self.make(seed=_SEED, runs=3)
             self.run(a, 3, upto=half)
