@@ -7,6 +7,7 @@ from typing import ClassVar
 import numpy as np
 import pytest
 
+import fofly
 from fofly.algorithms import Algorithm, StateField
 from fofly.testing import CheckProblem, check_algorithm
 
@@ -163,7 +164,48 @@ def test_a_plugin_written_against_0_1_still_works_with_a_deprecation_warning():
     assert algo._R == algo.runs == 2 and algo._rngs is algo.rngs
 
 
+def test_metadata_of_every_builtin_and_the_display_name_default():
+    shown = {
+        "foa": "FOA",
+        "ifoa": "IFOA",
+        "sfoa": "SFOA",
+        "lgms-foa": "LGMS-FOA",
+        "ae-lgms-foa": "AE-LGMS-FOA",
+        "hmfoa": "HMFOA",
+        "scipy-de": "scipy-DE",
+    }
+    for name, display in shown.items():
+        cls = fofly.algorithms.get(name)
+        assert cls.display_name == display
+        assert cls.description and "\n" not in cls.description
+        assert isinstance(cls.paper, str) and cls.default_pop_size == 60
+    assert fofly.algorithms.get("hmfoa").paper.startswith("J. Shi, Y. Mao")
+
+    class Unnamed(Uniform):
+        name = "unnamed"
+
+    assert Unnamed.display_name == "unnamed" and Uniform.display_name == "Uniform"
+
+
 def test_an_algorithm_on_the_contract_cannot_set_nit():
     algo = Uniform(CheckProblem(), pop_size=4, max_iter=3, seed=0)
     with pytest.raises(AttributeError, match="nit is counted by the base class"):
         algo.nit = 2
+
+
+def test_the_readme_optimiser_passes_check_algorithm():
+    """The README's "Writing an optimiser" example is written on the contract and passes."""
+    import re
+    import warnings
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[2] / "README.md").read_text(encoding="utf-8")
+    section = readme.split("## Writing an optimiser\n", 1)[1].split("\n## ", 1)[0]
+    code = re.findall(r"```python\n(.*?)```", section, re.S)[0]
+    scope: dict = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)  # no 0.1 names in the example
+        exec(compile(code, "README.md", "exec"), scope)
+    cls = scope["ShrinkingSearch"]
+    check_algorithm(cls)
+    assert cls.display_name == "Shrinking search" and cls(CheckProblem()).pop_size == 40
