@@ -29,6 +29,7 @@ __all__ = [
     "Robot",
     "URDFError",
     "available",
+    "check_target",
     "dh_to_urdf",
     "from_dh",
     "from_urdf",
@@ -36,6 +37,7 @@ __all__ = [
     "make",
     "register",
     "resolve",
+    "rigid_errors",
     "unregister",
 ]
 
@@ -47,6 +49,8 @@ _LAZY = {
     "from_urdf": ".robot",
     "URDFError": ".urdf",
     "dh_to_urdf": ".dh",
+    "check_target": ".targets",
+    "rigid_errors": ".robot",
 }
 
 

@@ -11,18 +11,24 @@ transforms (link offset @ joint origin of every frame) and joint axes, and is te
   prismatic one, so every factor ``K_i = J_i(q_i) C_i`` (``C_0`` folded into ``K_1``) is
   ``P_i0 + u_i P_i1 + v_i P_i2`` with constant ``P``: one small matrix product for all
   joints and candidates at once;
-* the ``n`` factors are multiplied left to right in numpy (``n - 1`` stacked 4x4
-  ``matmul``, the last one on the top 3 rows only) and as a balanced tree in torch
-  (``ceil(log2 n)`` batched products: fewer operations, which is what costs on a GPU).
+* the factors are built and multiplied **elementwise**, in one fixed order per entry (``((m0
+  k0 + m1 k1) + m2 k2) + m3``), never through a BLAS product over the batch: a BLAS kernel's
+  blocking (and its use of FMA at the edges) depends on the batch size, so a row's last bits
+  would depend on what else shares its call.  Every row's bits are the same in any batch, of
+  any size, in numpy or torch (tests/robots/test_fk.py).
 
-Two memory layouts of that one algorithm:
+Two memory layouts:
 
-* batch-first with 4x4 factors, in numpy, in chunks of ``CHUNK`` candidates (small stacks of
-  ``matmul``; the chunk keeps the working set in cache): every CPU input, numpy or torch.
-  numpy has less per-operation overhead than torch (batch-1 latency) and is single-threaded,
-  so it does not stall when the CPU cores are shared (torch's OpenMP threads do: on a busy
-  2-core machine a 100k-element torch op can take milliseconds);
-* batch-last with 3x4 affine factors, in torch (long contiguous rows): CUDA input.
+* batch-last "structure of arrays" (every matrix entry a contiguous vector over the batch),
+  elementwise as above, in numpy for CPU input (numpy or torch tensors; the work runs in
+  numpy: less per-operation overhead than torch, single-threaded, so it does not stall when
+  the CPU cores are shared) and in torch for the Jacobian of torch input; chunks of ``CHUNK``
+  rows keep the working set in cache (``layout="first"``, its historical name);
+* batch-last 3x4 factors multiplied as a balanced tree in torch (``ceil(log2 n)`` batched
+  products: fewer operations, which is what costs on a GPU): CUDA input (``layout="last"``).
+
+The same elementwise products give the geometric Jacobian (:meth:`ChainKernel.pose_jacobian`):
+the frame of joint ``i`` is ``C_0`` or ``K_1 ... K_{i-1}``, read off the chain on the way.
 
 numpy input in, numpy out; torch in, torch out on the input's device, whichever layout runs.
 Both layouts are tested against pytorch-kinematics to 1e-12 (``layout=`` forces one).
@@ -37,9 +43,8 @@ import torch
 
 __all__ = ["CHUNK", "ChainKernel"]
 
-#: Candidates per chunk of the batch-first numpy layout (benchmarks/bench_ik.py: 512 is about
-#: twice as fast as one 10,000-candidate block on this 2-core machine).
-CHUNK = 512
+#: Candidates per chunk of the elementwise numpy layout (keeps the working set in cache).
+CHUNK = 2048
 
 
 def _skew(k: np.ndarray) -> np.ndarray:
@@ -99,65 +104,107 @@ class ChainKernel:
         self.dof = n
         self._prismatic = np.array([k == "prismatic" for k in kinds])
         self._any_prismatic = bool(self._prismatic.any())
-        self._pf = P.reshape(n, 3, 16).copy()  # batch-first: K = w (n,B,3) @ pf (n,3,16)
-        self._pb = np.ascontiguousarray(P[:, :, :3].reshape(n, 3, 12).transpose(0, 2, 1))
-        self._torch: dict[Any, tuple[Any, Any]] = {}
+        # elementwise layout: (3, n, 3, 4, 1) bases [basis, joint, row, col, batch]
+        self._pe = np.ascontiguousarray(P[:, :, :3].transpose(1, 0, 2, 3)[..., None])
+        self._c0 = np.ascontiguousarray(consts[0][:3].T[..., None])  # (4 cols, 3 rows, 1)
+        self._axes = np.array(axes, dtype=np.float64).reshape(n, 3)[:, :, None, None]
+        self._torch: dict[Any, tuple[Any, ...]] = {}
 
-    # -- the two layouts -----------------------------------------------------------------
-    def _coefficients(self, qt: Any) -> Any:
-        """(n, 3, B) torch coefficients ``(1, u, v)`` of each joint's motion basis."""
-        u, v = torch.cos(qt), torch.sin(qt)
+    # -- the elementwise chain (structure of arrays, batch last) -----------------------------
+    def _consts(self, xp: Any, like: Any) -> tuple[Any, Any, Any]:
+        """The elementwise bases, ``C_0`` and the joint axes in ``like``'s library/device."""
+        if xp is np:
+            return self._pe, self._c0, self._axes
+        return self._constants(like.device)
+
+    def chain(self, qT: Any, *, frames: bool = False) -> tuple[Any, Any]:
+        """End pose of ``qT`` (n, B), numpy or torch, as columns ``(4, 3, B)``.
+
+        ``M[j, r, b]`` is entry ``(r, j)`` of row ``b``'s pose.  With ``frames``, also the
+        frame of each joint, ``(n, 4, 3, B)``; else ``None``.  Elementwise, fixed order.
+        """
+        xp = np if isinstance(qT, np.ndarray) else torch
+        P, C0, _ = self._consts(xp, qT)
+        u, v = xp.cos(qT), xp.sin(qT)
         if self._any_prismatic:
-            mask = torch.as_tensor(self._prismatic.reshape(-1, 1), device=qt.device)
-            u = torch.where(mask, qt, u)
-            v = torch.where(mask, torch.zeros_like(v), v)
-        return torch.stack([torch.ones_like(u), u, v], 1)
+            mask = self._prismatic[:, None]
+            if xp is torch:
+                mask = torch.as_tensor(mask, device=qT.device)
+            u = xp.where(mask, qT, u)
+            v = xp.where(mask, xp.zeros_like(v), v)
+        K = P[0] + u[:, None, None, :] * P[1]  # (n, 3 rows, 4 cols, B)
+        K += v[:, None, None, :] * P[2]
+        M = K[0].swapaxes(0, 1)  # columns of K_1
+        partial = []
+        for i in range(1, self.dof):
+            if frames:
+                partial.append(M)
+            Ki = K[i]
+            out = M[0][None] * Ki[0][:, None] + M[1][None] * Ki[1][:, None]
+            out += M[2][None] * Ki[2][:, None]
+            out[3] += M[3]
+            M = out
+        if not frames:
+            return M, None
+        first = xp.broadcast_to(C0, (4, 3, qT.shape[1]))
+        return M, xp.stack([first, *partial], 0)
+
+    def pose_jacobian_soa(self, qT: Any) -> tuple[Any, Any]:
+        """End pose columns ``(4, 3, B)`` and geometric Jacobian ``(6, n, B)`` of ``qT``.
+
+        Column ``i`` of the Jacobian is ``(z_i x (p - o_i), z_i)`` for a revolute joint and
+        ``(z_i, 0)`` for a prismatic one, ``z_i`` / ``o_i`` the joint's axis and origin in
+        the root frame (from the joint's frame), ``p`` the end point.
+        """
+        xp = np if isinstance(qT, np.ndarray) else torch
+        _, _, k = self._consts(xp, qT)
+        M, F = self.chain(qT, frames=True)
+        z = F[:, 0] * k[:, 0] + F[:, 1] * k[:, 1]
+        z += F[:, 2] * k[:, 2]  # (n, 3, B)
+        d = M[3][None] - F[:, 3]  # joint origin -> end point
+        zx, zy, zz = z[:, 0], z[:, 1], z[:, 2]
+        dx, dy, dz = d[:, 0], d[:, 1], d[:, 2]
+        lin = [zy * dz - zz * dy, zz * dx - zx * dz, zx * dy - zy * dx]
+        ang = [zx, zy, zz]
+        if self._any_prismatic:
+            mask = self._prismatic[:, None]
+            if xp is torch:
+                mask = torch.as_tensor(mask, device=qT.device)
+            zero = xp.zeros_like(zx)
+            lin = [xp.where(mask, a, b) for a, b in zip(ang, lin, strict=True)]
+            ang = [xp.where(mask, zero, a) for a in ang]
+        return M, xp.stack(lin + ang, 0)
+
+    def pose_jacobian(self, q: Any) -> tuple[Any, Any]:
+        """End pose ``(B, 3, 4)`` and Jacobian ``(B, 6, n)`` of ``q`` ``(B, n)``, numpy or torch."""
+        if isinstance(q, np.ndarray):
+            b = q.shape[0]
+            M, J = np.empty((b, 3, 4)), np.empty((b, 6, self.dof))
+            for i in range(0, max(b, 1), CHUNK):
+                Mc, Jc = self.pose_jacobian_soa(np.ascontiguousarray(q[i : i + CHUNK].T))
+                M[i : i + CHUNK] = Mc.transpose(2, 1, 0)
+                J[i : i + CHUNK] = Jc.transpose(2, 0, 1)
+            return M, J
+        M, J = self.pose_jacobian_soa(q.T.contiguous())
+        return M.permute(2, 1, 0), J.permute(2, 0, 1)
 
     def _first_np(self, q: np.ndarray) -> np.ndarray:
-        """Batch-first numpy layout: (B, n) -> (B, 3, 4), in chunks of CHUNK rows."""
+        """Elementwise numpy layout: (B, n) -> (B, 3, 4), in chunks of CHUNK rows."""
         b = q.shape[0]
-        if b <= CHUNK:
-            return self._first_block(q)
         out = np.empty((b, 3, 4))
         for i in range(0, b, CHUNK):
-            out[i : i + CHUNK] = self._first_block(q[i : i + CHUNK])
+            M = self.chain(np.ascontiguousarray(q[i : i + CHUNK].T))[0]
+            out[i : i + CHUNK] = M.transpose(2, 1, 0)
         return out
 
-    def _first_block(self, q: np.ndarray) -> np.ndarray:
-        qt = q.T
-        n, b = qt.shape
-        w = np.empty((n, b, 3))
-        w[..., 0] = 1.0
-        np.cos(qt, out=w[..., 1])
-        np.sin(qt, out=w[..., 2])
-        if self._any_prismatic:
-            w[self._prismatic, :, 1] = qt[self._prismatic]
-            w[self._prismatic, :, 2] = 0.0
-        K = (w @ self._pf).reshape(n, b, 4, 4)
-        if n == 1:
-            return K[0, :, :3]
-        M = K[0]
-        for i in range(1, n - 1):
-            M = M @ K[i]
-        return M[:, :3] @ K[n - 1]
-
-    def _last_torch(self, q: Any) -> Any:
-        """Batch-last torch layout: (B, n) -> (3, 4, B)."""
-        pb = self._constants(q.device)
-        qt = q.T
-        K = (pb @ self._coefficients(qt)).reshape(self.dof, 3, 4, q.shape[0])
-        while K.shape[0] > 1:
-            m, h = K.shape[0], K.shape[0] // 2
-            A, B = K[0 : 2 * h : 2], K[1 : 2 * h : 2]
-            prod = (A[:, :, :3, None, :] * B[:, None, :, :, :]).sum(2)
-            prod[:, :, 3] += A[:, :, 3]
-            K = prod if m % 2 == 0 else torch.cat([prod, K[m - 1 :]], 0)
-        return K[0]
-
-    def _constants(self, device: Any) -> Any:
+    def _constants(self, device: Any) -> tuple[Any, ...]:
+        """The elementwise bases, ``C_0`` and axes as tensors on ``device``."""
         key = torch.device(device)
         if key not in self._torch:
-            self._torch[key] = torch.as_tensor(self._pb, dtype=torch.float64, device=key)
+            self._torch[key] = tuple(
+                torch.as_tensor(a, dtype=torch.float64, device=key)
+                for a in (self._pe, self._c0, self._axes)
+            )
         return self._torch[key]
 
     # -- public ----------------------------------------------------------------------------
@@ -173,7 +220,7 @@ class ChainKernel:
             out = torch.from_numpy(np.asarray(out)) if is_t else out
         elif layout == "last":
             qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
-            out = self._last_torch(qt).permute(2, 0, 1)
+            out = self.chain(qt.T.contiguous())[0].permute(2, 1, 0)
             out = out if is_t else out.numpy()
         return out.reshape(*lead, 3, 4)
 
@@ -186,7 +233,7 @@ class ChainKernel:
         if layout not in ("first", "last"):
             raise ValueError(f"layout must be 'first', 'last' or None, got {layout!r}")
         if layout == "first" and not cpu:
-            raise ValueError("the batch-first numpy layout needs CPU input")
+            raise ValueError("the numpy layout needs CPU input")
         return tuple(q.shape[:-1]), q.reshape(-1, self.dof), is_t, layout
 
     def fitness(
@@ -202,16 +249,13 @@ class ChainKernel:
         if layout == "first":
             qn = flat.detach().numpy() if is_t else flat
             M = self._first_np(np.ascontiguousarray(qn)).reshape(*lead, 3, 4)
-            D = np.abs(M - target34)
-            # einsum, unlike a BLAS matmul, sums each row alike whatever the batch shape
-            F = np.einsum("...k,k->...", D.reshape(*D.shape[:-2], 12), weights34.reshape(12))
-            return torch.from_numpy(np.asarray(F)) if is_t else F
+            D = np.abs(M - target34) * weights34
+            return torch.from_numpy(np.asarray(_sum12(D))) if is_t else _sum12(D)
         qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
-        M = self._last_torch(qt).reshape(3, 4, *lead)  # batch-last: no transpose copies
+        M = self.chain(qt.T.contiguous())[0].permute(2, 1, 0).reshape(*lead, 3, 4)
         tt = torch.tensor(target34, dtype=torch.float64, device=qt.device)
         ww = torch.tensor(weights34, dtype=torch.float64, device=qt.device)
-        tt, ww = _batch_last(tt, len(lead)), _batch_last(ww, len(lead))
-        F = ((M - tt).abs_() * ww).sum((0, 1))
+        F = _sum12((M - tt).abs_() * ww)
         return F if is_t else F.numpy()
 
     def matrices(self, q: Any) -> Any:
@@ -226,8 +270,12 @@ class ChainKernel:
         return np.concatenate([M, last], -2)
 
 
-def _batch_last(t: Any, nlead: int) -> Any:
-    """(..., 3, 4) broadcastable against (*lead, 3, 4) -> (3, 4, ...) against (3, 4, *lead)."""
-    extra = nlead - (t.ndim - 2)
-    t = t.reshape((1,) * max(extra, 0) + tuple(t.shape))
-    return t.permute(t.ndim - 2, t.ndim - 1, *range(t.ndim - 2))
+def _sum12(D: Any) -> Any:
+    """Sum of the 12 entries of ``D`` (..., 3, 4), one entry after the other in a fixed order
+    (a library reduction may group a row's terms differently for different batch shapes)."""
+    F = D[..., 0, 0] + D[..., 0, 1]
+    for r in range(3):
+        for c in range(4):
+            if r or c > 1:
+                F = F + D[..., r, c]
+    return F

@@ -11,6 +11,7 @@ against ``Robot.chain.forward_kinematics`` (pytorch-kinematics, the reference) t
 
 from __future__ import annotations
 
+import math
 import os
 from typing import Any
 
@@ -20,7 +21,7 @@ from ._fk import ChainKernel
 from .dh import END_LINK, dh_spec
 from .urdf import ChainSpec, build_chain, load_urdf_text, parse_urdf, write_urdf
 
-__all__ = ["LENGTH_UNITS", "Robot", "from_dh", "from_urdf"]
+__all__ = ["LENGTH_UNITS", "Robot", "from_dh", "from_urdf", "rigid_errors"]
 
 #: Length units a robot may declare, with their size in millimetres (the fitness of eq. 24
 #: weighs the position error in mm).
@@ -112,21 +113,70 @@ class Robot:
         """End poses for joint vectors ``q`` of shape ``(..., dof)``: shape ``(..., 4, 4)``.
 
         numpy (or array-like) in, numpy float64 out; torch in, torch float64 out on the
-        same device.  Joint limits are not enforced here.
+        same device.  Joint limits are not enforced here.  Same as :meth:`pose`.
         """
         return self._kernel.matrices(self._check_q(q))
 
+    def pose(self, q: Any) -> Any:
+        """The end pose ``FK(q)``, shape ``(..., 4, 4)`` float64 (eq. 2), numpy or torch."""
+        return self._kernel.matrices(self._check_q(q))
+
+    def jacobian(self, q: Any) -> Any:
+        """The 6 x n geometric Jacobian of the end frame, shape ``(..., 6, dof)`` float64.
+
+        Rows 0-2: the end point's linear velocity (robot's length unit per joint unit), rows
+        3-5: the end frame's angular velocity (rad per joint unit), both in the root frame.
+        Analytic, from the same compiled factors as :meth:`pose`; numpy in, numpy out; torch
+        in, torch out on the same device.
+        """
+        q = self._check_q(q)
+        lead = tuple(q.shape[:-1])
+        if isinstance(q, np.ndarray):
+            J = self._kernel.pose_jacobian(np.ascontiguousarray(q.reshape(-1, self.dof)))[1]
+        else:
+            J = self._kernel.pose_jacobian(q.reshape(-1, self.dof))[1]
+        return J.reshape(*lead, 6, self.dof)
+
+    def pose_error(self, q: Any, target: Any) -> tuple[Any, Any]:
+        """(position error, orientation error) of ``FK(q)`` against ``target``.
+
+        ``target`` is a rigid 4x4 transform (checked by :func:`fofly.robots.check_target`) or
+        a stack broadcasting against ``q.shape[:-1]``.  Position: ``|p* - p|`` in the robot's
+        length unit; orientation: the angle of ``R*^T R`` in rad, computed as
+        ``2 asin(|R* - R|_F / sqrt(8))`` (accurate near 0).  Same library as ``q``.
+        """
+        from .targets import check_target
+
+        T = check_target(target)
+        M = self._kernel.pose34(self._check_q(q))
+        return rigid_errors(M, T[..., :3, :])
+
     def fk_reference(self, q: Any) -> Any:
-        """The same poses from pytorch-kinematics' ``chain.forward_kinematics`` (torch out)."""
+        """The same poses from pytorch-kinematics' ``chain.forward_kinematics`` (torch out).
+
+        Computed on ``q``'s device with a copy of the chain there (``self.chain`` itself never
+        moves).
+        """
         import torch
 
         q = self._check_q(q)
         qt = torch.as_tensor(q, dtype=torch.float64)
         lead = tuple(qt.shape[:-1])
-        if qt.device != torch.device(self.chain.device):
-            self.chain = self.chain.to(device=qt.device)
-        m = self.chain.forward_kinematics(qt.reshape(-1, self.dof)).get_matrix()
+        chain = self._chain_on(qt.device)
+        m = chain.forward_kinematics(qt.reshape(-1, self.dof)).get_matrix()
         return m.reshape(*lead, 4, 4)
+
+    def _chain_on(self, device: Any) -> Any:
+        """``self.chain`` if it lives on ``device``, else a cached float64 copy built there."""
+        import torch
+
+        device = torch.device(device)
+        if device == torch.device(self.chain.device):
+            return self.chain
+        cache = self.__dict__.setdefault("_chains", {})
+        if device not in cache:
+            cache[device] = build_chain(self._spec).to(device=device)
+        return cache[device]
 
     def random_joints(self, rng: np.random.Generator, size: int | tuple[int, ...] = ()) -> Any:
         """Joint vectors uniform within the limits, from ``rng``; shape ``size + (dof,)``."""
@@ -134,6 +184,25 @@ class Robot:
             raise TypeError(f"rng must be a numpy Generator, got {type(rng).__name__}")
         shape = (size,) if isinstance(size, (int, np.integer)) else tuple(size)
         return self.lower + (self.upper - self.lower) * rng.random((*shape, self.dof))
+
+
+def rigid_errors(M: Any, T34: Any) -> tuple[Any, Any]:
+    """(position error, orientation error) between poses ``M`` and ``T34`` (..., 3, 4).
+
+    Position ``|p* - p|``; orientation ``2 asin(|R* - R|_F / sqrt(8))``, the angle of
+    ``R*^T R``.  ``M`` numpy or torch (``T34`` numpy, moved to ``M``'s device).
+    """
+    if isinstance(M, np.ndarray):
+        D = T34 - M
+        pos = np.sqrt(D[..., 0, 3] ** 2 + D[..., 1, 3] ** 2 + D[..., 2, 3] ** 2)
+        s = np.sqrt(np.sum(D[..., :3] ** 2, axis=(-2, -1))) / math.sqrt(8.0)
+        return pos, 2.0 * np.arcsin(np.minimum(s, 1.0))
+    import torch
+
+    D = torch.as_tensor(T34, dtype=torch.float64, device=M.device) - M
+    pos = torch.sqrt(D[..., 0, 3] ** 2 + D[..., 1, 3] ** 2 + D[..., 2, 3] ** 2)
+    s = torch.sqrt((D[..., :3] ** 2).sum((-2, -1))) / math.sqrt(8.0)
+    return pos, 2.0 * torch.asin(torch.clamp(s, max=1.0))
 
 
 def from_urdf(
