@@ -66,6 +66,11 @@ class Robot:
         return len(self.joint_names)
 
     @property
+    def prismatic(self) -> np.ndarray:
+        """``(dof,)`` bool: which joints are prismatic (the others are revolute)."""
+        return self._kernel._prismatic.copy()
+
+    @property
     def end_link(self) -> str:
         return self._spec.end_link
 
@@ -137,6 +142,39 @@ class Robot:
             J = self._kernel.pose_jacobian(q.reshape(-1, self.dof))[1]
         return J.reshape(*lead, 6, self.dof)
 
+    def pose_and_jacobian(self, q: Any, *, batch_last: bool = False) -> tuple[Any, Any]:
+        """:meth:`pose` and :meth:`jacobian` of ``q`` in one pass over the chain.
+
+        ``batch_last=False``: ``q`` ``(..., dof)`` -> ``(..., 4, 4)`` and ``(..., 6, dof)``.
+        ``batch_last=True`` (the layout the IK solver iterates in): ``q`` ``(dof, B)`` ->
+        the pose's columns ``(4, 3, B)`` (``P[j, r, b]`` is entry ``(r, j)`` of row ``b``'s
+        pose) and the Jacobian ``(6, dof, B)``, computed without transposes.  Every row's
+        bits are the same in any batch.
+        """
+        if batch_last:
+            if isinstance(q, np.ndarray):
+                if q.dtype != np.float64 or q.ndim != 2 or q.shape[0] != self.dof:
+                    raise ValueError(f"q must be float64 of shape ({self.dof}, B), got {q.shape}")
+                return self._kernel.pose_jacobian_soa(np.ascontiguousarray(q))
+            return self._kernel.pose_jacobian_soa(q.detach().to(dtype=_torch_f64()).contiguous())
+        q = self._check_q(q)
+        lead = tuple(q.shape[:-1])
+        flat = q.reshape(-1, self.dof)
+        M, J = self._kernel.pose_jacobian(
+            np.ascontiguousarray(flat) if isinstance(q, np.ndarray) else flat
+        )
+        if isinstance(M, np.ndarray):
+            last = np.zeros((M.shape[0], 1, 4))
+            last[:, 0, 3] = 1.0
+            M = np.concatenate([M, last], 1)
+        else:
+            import torch
+
+            last = torch.zeros((M.shape[0], 1, 4), dtype=M.dtype, device=M.device)
+            last[:, 0, 3] = 1.0
+            M = torch.cat([M, last], 1)
+        return M.reshape(*lead, 4, 4), J.reshape(*lead, 6, self.dof)
+
     def pose_error(self, q: Any, target: Any) -> tuple[Any, Any]:
         """(position error, orientation error) of ``FK(q)`` against ``target``.
 
@@ -184,6 +222,12 @@ class Robot:
             raise TypeError(f"rng must be a numpy Generator, got {type(rng).__name__}")
         shape = (size,) if isinstance(size, (int, np.integer)) else tuple(size)
         return self.lower + (self.upper - self.lower) * rng.random((*shape, self.dof))
+
+
+def _torch_f64() -> Any:
+    import torch
+
+    return torch.float64
 
 
 def rigid_errors(M: Any, T34: Any) -> tuple[Any, Any]:

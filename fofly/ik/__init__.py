@@ -1,0 +1,23 @@
+"""Inverse kinematics: :func:`solve` (batched Levenberg-Marquardt, limits by construction).
+
+>>> import fofly.ik, fofly.robots as robots
+>>> arm = robots.make("yumi-left")
+>>> res = fofly.ik.solve(arm, arm.pose([0.1] * 7), pos_tol=1e-2, seed=0)   # mm robot
+>>> bool(res.success[0])
+True
+
+Modules by job: :mod:`~fofly.ik.solver` (:func:`solve`), :mod:`~fofly.ik.lm` (the batched
+iteration), :mod:`~fofly.ik.sampling` (restart streams), :mod:`~fofly.ik.selection` (which
+attempts become solutions), :mod:`~fofly.ik.result` (:class:`IKResult`), :mod:`~fofly.ik.polish` (eq. 24 refinement).  The paper's route,
+one HMFOA run per target on the eq. 24 fitness, is :class:`fofly.envs.kinematics.IKProblem`
+with :func:`fofly.minimize`; ``solve(..., global_stage="hmfoa")`` uses it as a first stage.
+"""
+
+from __future__ import annotations
+
+from ..robots.targets import check_target
+from .polish import refine_paper_fitness
+from .result import IKResult
+from .solver import solve
+
+__all__ = ["IKResult", "check_target", "refine_paper_fitness", "solve"]

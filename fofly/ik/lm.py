@@ -1,0 +1,198 @@
+"""Batched damped least squares (Levenberg-Marquardt) on joint vectors, limits by construction.
+
+One iteration, for every active row at once, in the batch-last layout of
+:meth:`fofly.robots.Robot.pose_and_jacobian` (every quantity a vector over the rows):
+
+* residual ``e = (w (p* - p), log(R* R^T))`` (position weighted by ``w = 1 / reach`` so both
+  parts are O(1); orientation the rotation vector of the error);
+* active set: a joint at a limit whose descent direction ``(J^T e)_j`` points out of the box
+  is frozen (its Jacobian column zeroed) for the step;
+* step ``dq = J^T (J J^T + lambda I)^{-1} e`` (6 x 6 system for n >= 6 joints, else the n x n
+  joint-space form), damping ``lambda = mu E + lambda_0`` with ``E = |e|^2 / 2`` and ``mu``
+  adapted (halved after a step that lowers ``E``, times 4 after one that does not: the step
+  is then rejected);
+* the new point ``clip(q + dq, lower, upper)``: a projected step, so every iterate (hence
+  every returned joint vector, converged or not) is inside the limits;
+* a row stops when it converges, runs ``max_iter`` iterations, lets its damping run away, or
+  fails a progress check (:func:`stalled`).
+
+The systems are solved by an elementwise Cholesky factorisation written out over the rows
+(no LAPACK call per row, no BLAS call over the batch): every row's arithmetic is the same
+whatever else is in the batch, so a target's solutions do not depend on its batch.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["LMState", "Solver", "stalled"]
+
+MU_START = 1.0
+MU_MIN = 1e-6
+MU_MAX = 1e8  # a row whose damping grows past this is stuck: it fails
+LAMBDA_0 = 1e-12
+#: Every ``STALL_EVERY`` iterations a row must have cut its cost ``E`` to below
+#: ``STALL_RATIO`` times the cost at the previous check, or it stops (a local minimum or a
+#: limit it cannot leave: a fresh start is cheaper than waiting out ``max_iter``).
+STALL_EVERY = 5
+STALL_RATIO = 0.5
+
+
+def _cholesky_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Solve ``A x = b`` for SPD ``A`` (m, m, B) and ``b`` (m, B), row by row elementwise."""
+    m = A.shape[0]
+    L = np.zeros_like(A)
+    for j in range(m):
+        s = A[j:, j].copy()
+        for k in range(j):
+            s -= L[j:, k] * L[j, k]
+        d = np.sqrt(s[0])
+        L[j, j] = d
+        if j + 1 < m:
+            L[j + 1 :, j] = s[1:] / d
+    y = b.copy()
+    for k in range(m):
+        y[k] /= L[k, k]
+        if k + 1 < m:
+            y[k + 1 :] -= L[k + 1 :, k] * y[k]
+    for k in range(m - 1, -1, -1):
+        y[k] /= L[k, k]
+        if k:
+            y[:k] -= L[k, :k] * y[k]
+    return y
+
+
+class LMState:
+    """The rows being iterated: joints, pose, Jacobian, residual, damping, counters."""
+
+    __slots__ = ("E", "Ec", "J", "M", "attempt", "e", "it", "mu", "pos", "q", "rot", "target")
+
+    def __init__(self, **kw: Any) -> None:
+        for k in self.__slots__:
+            setattr(self, k, kw[k])
+
+    def take(self, idx: np.ndarray) -> LMState:
+        """The rows ``idx`` (batch axis last everywhere)."""
+        return LMState(**{k: getattr(self, k)[..., idx] for k in self.__slots__})
+
+    @staticmethod
+    def concat(a: LMState, b: LMState) -> LMState:
+        return LMState(
+            **{k: np.concatenate([getattr(a, k), getattr(b, k)], -1) for k in LMState.__slots__}
+        )
+
+    @property
+    def size(self) -> int:
+        return int(self.q.shape[-1])
+
+
+def stalled(s: LMState) -> np.ndarray:
+    """Rows that failed their progress check this iteration (and advance the checkpoint)."""
+    check = (s.it > 0) & (s.it % STALL_EVERY == 0)
+    bad = check & (s.E > STALL_RATIO * s.Ec)
+    s.Ec = np.where(check, s.E, s.Ec)
+    return bad
+
+
+class Solver:
+    """The per-robot constants and the batched iteration."""
+
+    def __init__(self, robot: Any, targets34T: np.ndarray) -> None:
+        self.robot = robot
+        self.n = robot.dof
+        self.lower = np.asarray(robot.lower, dtype=np.float64)[:, None]
+        self.upper = np.asarray(robot.upper, dtype=np.float64)[:, None]
+        self.targets = targets34T  # (4, 3, K): columns of each target's top rows
+        mid = ((self.lower + self.upper) / 2.0).copy()
+        J = robot.pose_and_jacobian(mid, batch_last=True)[1][:, :, 0]
+        arms = np.linalg.norm(J[:3], axis=0)[~robot.prismatic]
+        reach = float(arms.max()) if arms.size and arms.max() > 0 else 1.0
+        self.w = 1.0 / reach  # position weight: both residual parts O(1)
+
+    # -- evaluation ------------------------------------------------------------------------
+    def evaluate(self, q: np.ndarray, target: np.ndarray) -> tuple[Any, ...]:
+        """Pose columns, weighted Jacobian, residual, cost, position and rotation errors."""
+        M, J = self.robot.pose_and_jacobian(q, batch_last=True)
+        T = self.targets[..., target]
+        dp = T[3] - M[3]
+        pos = np.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+        R = T[0][:, None] * M[0][None] + T[1][:, None] * M[1][None]
+        R += T[2][:, None] * M[2][None]  # R* R^T (3, 3, B)
+        wx = 0.5 * (R[2, 1] - R[1, 2])
+        wy = 0.5 * (R[0, 2] - R[2, 0])
+        wz = 0.5 * (R[1, 0] - R[0, 1])
+        c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
+        sn = np.sqrt(wx * wx + wy * wy + wz * wz)
+        rot = np.arctan2(sn, c)
+        f = np.where(sn > 1e-300, rot / np.maximum(sn, 1e-300), 1.0)
+        e = np.stack([dp[0] * self.w, dp[1] * self.w, dp[2] * self.w, wx * f, wy * f, wz * f])
+        J[:3] *= self.w
+        E = _half_sq(e)
+        return M, J, e, E, pos, rot
+
+    def start(self, q: np.ndarray, target: np.ndarray, attempt: np.ndarray) -> LMState:
+        """Rows from start points ``q`` (n, B) (projected into the box)."""
+        q = np.clip(q, self.lower, self.upper)
+        M, J, e, E, pos, rot = self.evaluate(q, target)
+        b = q.shape[1]
+        return LMState(
+            q=q, M=M, J=J, e=e, E=E, pos=pos, rot=rot, target=target, attempt=attempt,
+            mu=np.full(b, MU_START), it=np.zeros(b, np.int64), Ec=E.copy(),
+        )  # fmt: skip
+
+    # -- one iteration ---------------------------------------------------------------------
+    def step(self, s: LMState) -> LMState:
+        """One damped step for every row; rejected steps keep the row's point."""
+        J, e, q = s.J, s.e, s.q
+        g = J[0] * e[0]
+        for r in range(1, 6):
+            g += J[r] * e[r]  # (n, B): J^T e, the descent direction
+        at_lo = q <= self.lower
+        at_hi = q >= self.upper
+        free = ~((at_lo & (g < 0)) | (at_hi & (g > 0)))
+        Jm = J * free
+        lam = s.mu * s.E + LAMBDA_0
+        if self.n >= 6:
+            A = Jm[:, None, 0] * Jm[None, :, 0]
+            for i in range(1, self.n):
+                A += Jm[:, None, i] * Jm[None, :, i]
+            d = np.arange(6)
+            A[d, d] += lam
+            y = _cholesky_solve(A, e)
+            dq = Jm[0] * y[0]
+            for r in range(1, 6):
+                dq += Jm[r] * y[r]
+        else:
+            A = Jm[0][:, None] * Jm[0][None]
+            for r in range(1, 6):
+                A += Jm[r][:, None] * Jm[r][None]
+            d = np.arange(self.n)
+            A[d, d] += lam
+            dq = _cholesky_solve(A, g * free)
+        qn = np.clip(q + dq, self.lower, self.upper)
+        M, Jn, en, En, pos, rot = self.evaluate(qn, s.target)
+        ok = En < s.E
+        return LMState(
+            q=np.where(ok, qn, q),
+            M=np.where(ok, M, s.M),
+            J=np.where(ok, Jn, J),
+            e=np.where(ok, en, e),
+            E=np.where(ok, En, s.E),
+            pos=np.where(ok, pos, s.pos),
+            rot=np.where(ok, rot, s.rot),
+            mu=np.where(ok, np.maximum(s.mu * 0.5, MU_MIN), s.mu * 4.0),
+            it=s.it + 1,
+            Ec=s.Ec,
+            target=s.target,
+            attempt=s.attempt,
+        )
+
+
+def _half_sq(e: np.ndarray) -> np.ndarray:
+    """``|e|^2 / 2`` per row, summed in a fixed order."""
+    E = e[0] * e[0]
+    for r in range(1, e.shape[0]):
+        E = E + e[r] * e[r]
+    return 0.5 * E

@@ -1,0 +1,82 @@
+"""Restart sampling: joint vectors uniform within the limits, keyed by seed, target and attempt.
+
+Every target ``k`` has its own stream, keyed by ``numpy.random.SeedSequence(seed)`` and the
+target's index (or by ``SeedSequence(seed[k])`` when ``seed`` is a sequence of one seed per
+target); attempt ``a`` of target ``k`` draws its start from ``(key, k, a)`` alone.  So the same
+seed gives the same starts, a target gets the same starts whichever batch it is in, and starts
+can be drawn for any set of (target, attempt) pairs at once.
+
+The draws are a counter-based hash (SplitMix64's finaliser, applied three times over the key,
+the stream index and the attempt/joint counter), vectorised in numpy: one
+``numpy.random.Generator`` per target costs about 15 us to build (0.15 s for 10,000 targets,
+more than the solve itself), and a Generator cannot draw "attempt a of stream k" without
+drawing everything before it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from ..errors import ArgumentTypeError, ArgumentValueError
+
+__all__ = ["Streams", "streams"]
+
+_GOLD = np.uint64(0x9E3779B97F4A7C15)
+_C1 = np.uint64(0xBF58476D1CE4E5B9)
+_C2 = np.uint64(0x94D049BB133111EB)
+
+
+def _mix(z: np.ndarray) -> np.ndarray:
+    z = (z ^ (z >> np.uint64(30))) * _C1
+    z = (z ^ (z >> np.uint64(27))) * _C2
+    return z ^ (z >> np.uint64(31))
+
+
+class Streams:
+    """Per-target random streams: ``uniform(targets, attempts, n)`` in ``[0, 1)``."""
+
+    def __init__(self, keys: np.ndarray, index: np.ndarray, entropy: Any) -> None:
+        self.keys = keys  # (K, 2) uint64
+        self.index = index  # (K,) uint64
+        self.entropy = entropy
+
+    def uniform(self, targets: np.ndarray, attempts: np.ndarray, n: int) -> np.ndarray:
+        """``(M, n)`` uniforms for the (target, attempt) pairs ``targets[m], attempts[m]``."""
+        k = self.keys[targets]
+        with np.errstate(over="ignore"):
+            s = _mix(k[:, 0] ^ _mix(self.index[targets] * _GOLD + k[:, 1]))
+            c = attempts.astype(np.uint64)[:, None] * np.uint64(n) + np.arange(n, dtype=np.uint64)
+            z = _mix(s[:, None] + (c + np.uint64(1)) * _GOLD)
+        return (z >> np.uint64(11)).astype(np.float64) * (1.0 / 9007199254740992.0)
+
+
+def _seed_sequence(seed: Any, name: str) -> np.random.SeedSequence:
+    if isinstance(seed, np.random.SeedSequence):
+        return seed
+    if seed is None or (isinstance(seed, (int, np.integer)) and not isinstance(seed, bool)):
+        if seed is not None and seed < 0:
+            raise ArgumentValueError(f"{name} must be a non-negative integer, got {seed!r}")
+        return np.random.SeedSequence(None if seed is None else int(seed))
+    raise ArgumentTypeError(
+        f"{name} must be None, a non-negative int, a numpy SeedSequence or a sequence of "
+        f"them (one per target), got {type(seed).__name__}"
+    )
+
+
+def streams(seed: Any, num_targets: int) -> Streams:
+    """The streams of ``num_targets`` targets for ``seed`` (see the module doc)."""
+    if isinstance(seed, (Sequence, np.ndarray)) and not isinstance(seed, (str, bytes)):
+        if len(seed) != num_targets:
+            raise ArgumentValueError(
+                f"seed as a sequence needs one seed per target ({num_targets}), got {len(seed)}"
+            )
+        seqs = [_seed_sequence(s, f"seed[{i}]") for i, s in enumerate(seed)]
+        keys = np.array([s.generate_state(2, np.uint64) for s in seqs], dtype=np.uint64)
+        return Streams(keys, np.zeros(num_targets, np.uint64), [s.entropy for s in seqs])
+    ss = _seed_sequence(seed, "seed")
+    key = ss.generate_state(2, np.uint64)
+    keys = np.broadcast_to(key, (num_targets, 2))
+    return Streams(keys, np.arange(num_targets, dtype=np.uint64), ss.entropy)
