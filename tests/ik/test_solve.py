@@ -149,3 +149,13 @@ def test_robot_by_name_and_bad_input(arm):
         fofly.ik.solve(arm, IK_TARGET, max_iter=2.5)
     with pytest.raises(ArgumentValueError, match="seed as a sequence"):
         fofly.ik.solve(arm, np.stack([np.eye(4)] * 2), seed=[1, 2, 3])
+
+
+def test_global_stage_seeds_the_local_solver(arm, targets):
+    res = fofly.ik.solve(
+        arm, targets[:2], global_stage="hmfoa", global_options=dict(pop_size=10, max_iter=5),
+        seed=0, **TOL,
+    )  # fmt: skip
+    assert res.success.all() and res.settings["global_fk_evaluations"] > 0
+    with pytest.raises(ArgumentTypeError, match="global_stage"):
+        fofly.ik.solve(arm, IK_TARGET, global_stage=3)

@@ -97,3 +97,31 @@ def test_fk_on_cuda_or_a_clear_error(arm):
     else:
         with pytest.raises(ValueError, match="needs CPU input"):
             arm._kernel.pose34(torch.from_numpy(q).to("meta"), layout="first")
+
+
+def test_yumi_ik_fitness_rows_are_bit_identical_in_any_batch():
+    import fofly
+
+    problem = fofly.make("YuMiIK")
+    X = problem.robot.random_joints(np.random.default_rng(5), 1000)
+    ref = problem.evaluate(X)
+    for b in (1, 3, 7, 1000):
+        got = np.concatenate(
+            [np.atleast_1d(problem.evaluate(X[s : s + b])) for s in range(0, 21, b)]
+        )
+        np.testing.assert_array_equal(got, ref[: got.size])
+    np.testing.assert_array_equal(problem.evaluate(X[9]), ref[9])
+    Xt = torch.from_numpy(X[:7])
+    np.testing.assert_array_equal(problem.evaluate(Xt).numpy(), ref[:7])  # CPU torch: numpy path
+
+
+def test_hmfoa_batched_runs_equal_the_same_seeds_alone():
+    import fofly
+
+    problem = fofly.make("YuMiIK")
+    seeds = [11, 12, 13, 14, 15, 16]
+    batched = fofly.minimize(problem, "hmfoa", runs=6, pop_size=10, max_iter=15, seed=seeds)
+    for r, s in enumerate(seeds):
+        alone = fofly.minimize(problem, "hmfoa", runs=1, pop_size=10, max_iter=15, seed=[s])
+        np.testing.assert_array_equal(np.ravel(alone.fun), np.ravel(batched.fun)[r : r + 1])
+        np.testing.assert_array_equal(np.ravel(alone.x), np.ravel(batched.x[r]))
