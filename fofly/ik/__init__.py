@@ -8,7 +8,8 @@ True
 
 Modules by job: :mod:`~fofly.ik.solver` (:func:`solve`), :mod:`~fofly.ik.lm` (the batched
 iteration), :mod:`~fofly.ik.sampling` (restart streams), :mod:`~fofly.ik.selection` (which
-attempts become solutions), :mod:`~fofly.ik.result` (:class:`IKResult`), :mod:`~fofly.ik.polish` (eq. 24 refinement).  The paper's route,
+attempts become solutions), :mod:`~fofly.ik.result` (:class:`IKResult`),
+:mod:`~fofly.ik.polish` (eq. 24 refinement).  The paper's route,
 one HMFOA run per target on the eq. 24 fitness, is :class:`fofly.envs.kinematics.IKProblem`
 with :func:`fofly.minimize`; ``solve(..., global_stage="hmfoa")`` uses it as a first stage.
 """

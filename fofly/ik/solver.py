@@ -273,9 +273,18 @@ def solve(
     n_sol = good.sum(1)
     success = n_sol > 0
     attempts = np.minimum(next_a, A)
-    settings = dict(pos_tol=pos_tol, rot_tol=rot_tol, max_iter=max_iter, restarts=restarts,
-                    num_solutions=S, min_distance=min_distance, global_stage=global_stage,
-                    global_fk_evaluations=nfev_global, lanes=lanes, seed_entropy=st.entropy)  # fmt: skip
+    settings = {
+        "pos_tol": pos_tol,
+        "rot_tol": rot_tol,
+        "max_iter": max_iter,
+        "restarts": restarts,
+        "num_solutions": S,
+        "min_distance": min_distance,
+        "global_stage": global_stage,
+        "global_fk_evaluations": nfev_global,
+        "lanes": lanes,
+        "seed_entropy": st.entropy,
+    }
     out = dict(joints=joints, position_error=pos, orientation_error=rot)
     if torch_device is not None:
         import torch
