@@ -16,9 +16,12 @@ from .selection import CONVERGED, FAILED, PENDING, order_by_distance, select
 
 __all__ = ["solve"]
 
-#: Rows kept side by side per call when there are few targets (attempts of one target run in
-#: parallel lanes: at small batches the per-iteration cost hardly grows with the rows).
-LANE_ROWS = 16
+#: Attempts of one target run side by side in "lanes" when few targets are left open: at small
+#: batches an iteration costs about the same for 1 row as for dozens, so the last, hardest
+#: targets get up to ``MAX_LANES`` attempts at once, within about ``ROW_BUDGET`` rows in all.
+#: The solutions do not depend on the lanes (attempt-order selection, fofly.ik.selection).
+ROW_BUDGET = 256
+MAX_LANES = 16
 
 
 def _is_torch(x: Any) -> bool:
@@ -95,9 +98,9 @@ def solve(
     max_iter:
         Iterations per attempt (a start); an attempt whose damping runs away stops earlier.
     restarts:
-        Random starts per target after ``x0`` and the global stage's seed (default 32, or
-        ``16 + 4 S`` with ``num_solutions=S``), drawn uniformly within the limits from the
-        target's stream (see :mod:`fofly.ik.sampling`).
+        Random starts per target after ``x0`` and the global stage's seed (default 128, or
+        ``64 + 16 S`` with ``num_solutions=S``; only hard targets use many), drawn uniformly
+        within the limits from the target's stream (see :mod:`fofly.ik.sampling`).
     num_solutions:
         S: up to S solutions per target, pairwise at least ``min_distance`` apart (L-inf,
         rad or the prismatic unit): the first such attempts in attempt order.
@@ -144,7 +147,7 @@ def solve(
     S = check_int("num_solutions", num_solutions, minimum=1)
     min_distance = check_real("min_distance", min_distance, minimum=0.0)
     if restarts is None:
-        restarts = 32 if S == 1 else 16 + 4 * S
+        restarts = 128 if S == 1 else 64 + 16 * S
     restarts = check_int("restarts", restarts, minimum=0)
     if time_limit is not None:
         time_limit = check_real("time_limit", time_limit, positive=True, finite=False)
@@ -167,7 +170,6 @@ def solve(
 
     solver = Solver(robot, np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0)))
     lo, hi = solver.lower[:, 0], solver.upper[:, 0]
-    lanes = max(1, min(A, max(S, LANE_ROWS // K)))
     status = np.zeros((K, A), np.int8)
     res_q = np.zeros((K, A, n))
     res_E = np.full((K, A), np.inf)
@@ -182,6 +184,8 @@ def solve(
 
     def launch() -> None:
         nonlocal state
+        n_open = max(1, int(np.count_nonzero(~settled)))
+        lanes = max(S, min(MAX_LANES, ROW_BUDGET // n_open), 1)
         want = np.where(settled, 0, np.minimum(lanes - running, A - next_a))
         want = np.maximum(want, 0)
         if not want.any():
@@ -282,7 +286,6 @@ def solve(
         "min_distance": min_distance,
         "global_stage": global_stage,
         "global_fk_evaluations": nfev_global,
-        "lanes": lanes,
         "seed_entropy": st.entropy,
     }
     out = dict(joints=joints, position_error=pos, orientation_error=rot)

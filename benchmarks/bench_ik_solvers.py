@@ -1,0 +1,207 @@
+"""IK solvers side by side, one process, same targets: fofly.ik.solve, pytorch-kinematics
+``PseudoInverseIK`` and roboticstoolbox-python ``ik_LM`` (issue 11's fixed protocol).
+
+Protocol (printed with its settings): for every arm in the ``fofly.robots`` registry, targets
+are the FK of joint vectors drawn uniformly within the limits (seeded; 10,000, ``--quick``
+500) plus a hard set (1,000, quick 100) whose every joint lies within 5 % of a limit; every
+solver starts from its own random restarts (no target-derived seeds).  Success = position
+error <= 1e-5 m and orientation error <= 1e-5 rad, joints within the limits (also reported at
+1e-3 m / 1e-2 rad).  Reported: success, targets/s for the batch, median and p99 latency of
+one target, limit violations, solutions per target with ``num_solutions=8``, the paper's
+eq. 25 target (eq. 24 fitness <= 1.5e-10 in 50 seeds, time per seed), and the global stage
+("hmfoa") on the hard set.
+
+pytorch-kinematics (10 retries x 50 iterations, its documented settings) is slow, so it runs
+on the first ``--pk-targets`` targets of each set (printed); its targets/s is per target.
+
+    pip install -e '.[ik-bench]'    # roboticstoolbox-python (installs with numpy >= 2)
+    python benchmarks/bench_ik_solvers.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import time
+
+import numpy as np
+import torch
+
+import fofly
+import fofly.ik
+import fofly.robots as robots
+from fofly.paper import IK_TARGET
+
+
+def _tols(arm, pos_m):
+    return pos_m * 1000.0 / arm.mm_per_unit  # metres -> the robot's unit
+
+
+def _hard_joints(arm, rng, n):
+    lo, hi = arm.lower, arm.upper
+    span = 0.05 * (hi - lo)
+    u = rng.random((n, arm.dof))
+    side = rng.random((n, arm.dof)) < 0.5
+    return np.where(side, lo + u * span, hi - u * span)
+
+
+def _score(arm, q, T, tight, loose):
+    """success tight, success loose, limit violations for joints q (K, n) (NaN = none)."""
+    ok = np.isfinite(q).all(-1)
+    qq = np.where(ok[:, None], q, arm.lower)
+    pos, rot = arm.pose_error(qq, T)
+    inside = np.all((qq >= arm.lower - 1e-12) & (qq <= arm.upper + 1e-12), -1)
+    viol = int(np.sum(ok & ~inside))
+    s1 = ok & inside & (pos <= tight[0]) & (rot <= tight[1])
+    s2 = ok & inside & (pos <= loose[0]) & (rot <= loose[1])
+    return float(s1.mean()), float(s2.mean()), viol
+
+
+def run_fofly(arm, T, tight, seed=1, **kw):
+    t = time.perf_counter()
+    r = fofly.ik.solve(arm, T, pos_tol=tight[0], rot_tol=tight[1], seed=seed, **kw)
+    return r.joints[:, 0], time.perf_counter() - t, r
+
+
+def run_pk(arm, T, tight):
+    import pytorch_kinematics as pk
+
+    lim = torch.tensor(np.stack([arm.lower, arm.upper], 1))
+    ik = pk.PseudoInverseIK(
+        arm.chain, max_iterations=50, num_retries=10, joint_limits=lim,
+        early_stopping_any_converged=True, pos_tolerance=tight[0], rot_tolerance=tight[1],
+        lr=0.2,
+    )  # fmt: skip
+    t = time.perf_counter()
+    sol = ik.solve(pk.Transform3d(matrix=torch.from_numpy(T)))
+    dt = time.perf_counter() - t
+    S = sol.solutions.detach().numpy()  # (K, retries, n)
+    err = (sol.err_pos / tight[0]).detach().numpy() + (sol.err_rot / tight[1]).detach().numpy()
+    best = np.argmin(err, 1)
+    return S[np.arange(len(T)), best], dt
+
+
+def _rtb_robot(arm):
+    import roboticstoolbox as rtb
+
+    scale = arm.mm_per_unit / 1000.0  # to metres
+    with tempfile.NamedTemporaryFile("w", suffix=".urdf", delete=False) as f:
+        f.write(arm.to_urdf(length_scale=scale))
+    try:
+        r = rtb.Robot.URDF(f.name)
+    finally:
+        os.unlink(f.name)
+    return r.ets(end=arm.end_link), scale
+
+
+def run_rtb(arm, T, tight):
+    ets, scale = _rtb_robot(arm)
+    Tm = T.copy()
+    Tm[:, :3, 3] *= scale
+    out = np.full((len(T), arm.dof), np.nan)
+    t = time.perf_counter()
+    for k in range(len(T)):
+        s = ets.ik_LM(Tm[k], tol=1e-14, ilimit=30, slimit=100, joint_limits=True)
+        out[k] = s[0]
+    return out, time.perf_counter() - t
+
+
+def _latency(fn, T, n):
+    ts = []
+    for k in range(n):
+        t = time.perf_counter()
+        fn(T[k : k + 1])
+        ts.append(time.perf_counter() - t)
+    return np.median(ts) * 1e3, np.percentile(ts, 99) * 1e3
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="a short run (fewer targets)")
+    ap.add_argument("--pk-targets", type=int, default=None)
+    args = ap.parse_args()
+    n_main, n_hard = (500, 100) if args.quick else (10_000, 1_000)
+    n_pk = args.pk_targets or (50 if args.quick else 500)
+    n_lat, n_multi = (20, 20) if args.quick else (200, 200)
+    print(f"targets {n_main} + hard {n_hard} per arm (seed 0); pk on the first {n_pk}; "
+          f"latency over {n_lat} single targets; num_solutions=8 on {n_multi}; "
+          f"OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE')!r}; "
+          f"torch threads {torch.get_num_threads()}")  # fmt: skip
+    print("tolerances: tight 1e-5 m / 1e-5 rad, loose 1e-3 m / 1e-2 rad; fofly seed 1, "
+          "restarts default, max_iter default")  # fmt: skip
+    for name in sorted(robots.available()):
+        arm = robots.make(name)
+        rng = np.random.default_rng(0)
+        sets = {
+            "uniform": arm.pose(arm.random_joints(rng, n_main)),
+            "hard": arm.pose(_hard_joints(arm, rng, n_hard)),
+        }
+        tight = (_tols(arm, 1e-5), 1e-5)
+        loose = (_tols(arm, 1e-3), 1e-2)
+        print(f"\n== {name} ({arm.dof} joints, {arm.length_unit}) ==")
+        print(f"{'set':<8} {'solver':<18} {'ok 1e-5':>8} {'ok 1e-3':>8} {'viol':>5} "
+              f"{'targets/s':>10}")  # fmt: skip
+        for sname, T in sets.items():
+            rows = []
+            q, dt, _ = run_fofly(arm, T, tight)
+            rows.append(("fofly", *_score(arm, q, T, tight, loose), len(T) / dt))
+            if sname == "hard":
+                Th = T[: min(len(T), 200)]
+                q, dt, _ = run_fofly(
+                    arm, Th, tight, global_stage="hmfoa",
+                    global_options=dict(pop_size=20, max_iter=30),
+                )  # fmt: skip
+                rows.append((f"fofly+hmfoa[{len(Th)}]", *_score(arm, q, Th, tight, loose),
+                             len(Th) / dt))  # fmt: skip
+            try:
+                q, dt = run_rtb(arm, T, tight)
+                rows.append(("rtb ik_LM", *_score(arm, q, T, tight, loose), len(T) / dt))
+            except Exception as exc:
+                print(f"  rtb failed: {exc!r}")
+            Tp = T[:n_pk]
+            q, dt = run_pk(arm, Tp, tight)
+            rows.append((f"pk PseudoInverseIK[{len(Tp)}]", *_score(arm, q, Tp, tight, loose),
+                         len(Tp) / dt))  # fmt: skip
+            for r in rows:
+                print(f"{sname:<8} {r[0]:<18} {r[1]:>8.2%} {r[2]:>8.2%} {r[3]:>5d} {r[4]:>10.0f}")
+        T = sets["uniform"]
+        med, p99 = _latency(
+            lambda t, a=arm, p=tight[0]: fofly.ik.solve(a, t, pos_tol=p, seed=1), T, n_lat
+        )
+        print(f"fofly one target: median {med:.2f} ms, p99 {p99:.2f} ms")
+        try:
+            ets, scale = _rtb_robot(arm)
+            Tm = T.copy()
+            Tm[:, :3, 3] *= scale
+            med, p99 = _latency(lambda t, e=ets: e.ik_LM(t[0], tol=1e-14), Tm, n_lat)
+            print(f"rtb  one target: median {med:.2f} ms, p99 {p99:.2f} ms")
+        except Exception as exc:
+            print(f"  rtb latency failed: {exc!r}")
+        Tn = T[:n_multi]
+        t = time.perf_counter()
+        one = fofly.ik.solve(arm, Tn, pos_tol=tight[0], seed=1)
+        t1 = time.perf_counter() - t
+        t = time.perf_counter()
+        many = fofly.ik.solve(arm, Tn, pos_tol=tight[0], seed=1, num_solutions=8)
+        t8 = time.perf_counter() - t
+        print(f"num_solutions=8 on {len(Tn)}: 8 found for {np.mean(many.n_solutions == 8):.1%}, "
+              f"mean {many.n_solutions.mean():.2f}; time x{t8 / t1:.1f} of one solution "
+              f"(one: {one.success.mean():.1%})")  # fmt: skip
+    arm = robots.make("yumi-left")
+    problem = fofly.make("YuMiIK")
+    fs, ts = [], []
+    for seed in range(50):
+        t = time.perf_counter()
+        r = fofly.ik.solve(arm, IK_TARGET, pos_tol=1e-6, rot_tol=1e-8, seed=seed)
+        q = fofly.ik.refine_paper_fitness(arm, r.joints[0, 0], IK_TARGET)
+        ts.append(time.perf_counter() - t)
+        fs.append(float(problem.evaluate(q)))
+    fs = np.array(fs)
+    print(f"\neq. 25 target: fitness <= 1.5e-10 in {int(np.sum(fs <= 1.5e-10))}/50 seeds "
+          f"(max {fs.max():.3g}, median {np.median(fs):.3g}); time per seed median "
+          f"{np.median(ts) * 1e3:.1f} ms, max {max(ts) * 1e3:.1f} ms")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
