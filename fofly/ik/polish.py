@@ -6,7 +6,7 @@ target that is not exactly reachable, such as the printed eq. 25 pose (its L1 fl
 1.40e-10), the least-squares point is a little above that floor; a few iteratively reweighted
 least-squares steps (weights ``1 / |r_i|``) on the 12 entries move it onto it.  Batched over
 rows, elementwise (batch-invariant), every iterate inside the limits, a step kept only when it
-lowers the fitness.
+lowers the fitness (else the row's step is shortened).
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def _entries(robot: Any, q: np.ndarray, T: np.ndarray, w: np.ndarray) -> tuple[A
 
 
 def refine_paper_fitness(
-    robot: Any, joints: Any, targets: Any, *, lam: float = IK_LAMBDA, iters: int = 30
+    robot: Any, joints: Any, targets: Any, *, lam: float = IK_LAMBDA, iters: int = 40
 ) -> np.ndarray:
     """``joints`` ``(K, n)`` (or ``(n,)``) moved downhill on eq. 24 against ``targets``.
 
@@ -65,18 +65,28 @@ def refine_paper_fitness(
     r, Jr, f = _entries(robot, q, T, w)
     n = robot.dof
     d = np.arange(n)
+    alpha = np.ones(q.shape[1])  # step length, shortened after a step that did not help
     for _ in range(iters):
-        W = 1.0 / np.maximum(np.abs(r), 1e-14)
-        WJ = Jr * W[:, None]
-        A = WJ[0][:, None] * Jr[0][None]
-        g = WJ[0] * r[0]
-        for i in range(1, 12):
-            A += WJ[i][:, None] * Jr[i][None]
-            g += WJ[i] * r[i]
-        A[d, d] += 1e-15 * (A[d, d].max(0) + 1e-300)
-        qn = np.clip(q - _cholesky_solve(A, g), lo, hi)
+        a = np.abs(r)
+        W = 1.0 / np.maximum(a, np.maximum(1e-4 * a.max(0), 1e-300))  # bounded condition
+        free = np.ones_like(q, dtype=bool)
+        for _pass in range(2):  # the second pass freezes joints the step pushes out of the box
+            Jf = Jr * free
+            WJ = Jf * W[:, None]
+            A = WJ[0][:, None] * Jf[0][None]
+            g = WJ[0] * r[0]
+            for i in range(1, 12):
+                A += WJ[i][:, None] * Jf[i][None]
+                g += WJ[i] * r[i]
+            A[d, d] += 1e-15 * A[d, d].max(0) + 1e-300
+            step = _cholesky_solve(A, g)
+            free &= ~(((q <= lo) & (step > 0)) | ((q >= hi) & (step < 0)))
+        qn = np.clip(q - alpha * step, lo, hi)
         rn, Jn, fn = _entries(robot, qn, T, w)
         ok = fn < f
+        alpha = np.where(ok, np.minimum(1.0, 2.0 * alpha), 0.25 * alpha)
+        if np.all(alpha < 1e-6):  # no row can improve any more
+            break
         q = np.where(ok, qn, q)
         r, Jr, f = np.where(ok, rn, r), np.where(ok, Jn, Jr), np.where(ok, fn, f)
     out = q.T.copy()
