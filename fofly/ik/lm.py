@@ -174,20 +174,18 @@ class Solver:
         qn = np.clip(q + dq, self.lower, self.upper)
         M, Jn, en, En, pos, rot = self.evaluate(qn, s.target)
         ok = En < s.E
+        rej = np.flatnonzero(~ok)
+        if rej.size:  # a rejected step keeps the row's point (most steps are accepted)
+            qn[:, rej] = q[:, rej]
+            M[..., rej] = s.M[..., rej]
+            Jn[..., rej] = J[..., rej]
+            en[:, rej] = e[:, rej]
+            En[rej], pos[rej], rot[rej] = s.E[rej], s.pos[rej], s.rot[rej]
         return LMState(
-            q=np.where(ok, qn, q),
-            M=np.where(ok, M, s.M),
-            J=np.where(ok, Jn, J),
-            e=np.where(ok, en, e),
-            E=np.where(ok, En, s.E),
-            pos=np.where(ok, pos, s.pos),
-            rot=np.where(ok, rot, s.rot),
+            q=qn, M=M, J=Jn, e=en, E=En, pos=pos, rot=rot,
             mu=np.where(ok, np.maximum(s.mu * 0.5, MU_MIN), s.mu * 4.0),
-            it=s.it + 1,
-            Ec=s.Ec,
-            target=s.target,
-            attempt=s.attempt,
-        )
+            it=s.it + 1, Ec=s.Ec, target=s.target, attempt=s.attempt,
+        )  # fmt: skip
 
 
 def _half_sq(e: np.ndarray) -> np.ndarray:

@@ -123,7 +123,9 @@ class ChainKernel:
         ``M[j, r, b]`` is entry ``(r, j)`` of row ``b``'s pose.  With ``frames``, also the
         frame of each joint, ``(n, 4, 3, B)``; else ``None``.  Elementwise, fixed order.
         """
-        xp = np if isinstance(qT, np.ndarray) else torch
+        if isinstance(qT, np.ndarray):
+            return self._chain_np(qT, frames)
+        xp = torch
         P, C0, _ = self._consts(xp, qT)
         u, v = xp.cos(qT), xp.sin(qT)
         if self._any_prismatic:
@@ -148,6 +150,36 @@ class ChainKernel:
             return M, None
         first = xp.broadcast_to(C0, (4, 3, qT.shape[1]))
         return M, xp.stack([first, *partial], 0)
+
+    def _chain_np(self, qT: np.ndarray, frames: bool) -> tuple[Any, Any]:
+        """:meth:`chain` in numpy with preallocated buffers: the same operations, same order."""
+        n, b = qT.shape
+        P = self._pe
+        u, v = np.cos(qT), np.sin(qT)
+        if self._any_prismatic:
+            mask = self._prismatic[:, None]
+            u = np.where(mask, qT, u)
+            v = np.where(mask, 0.0, v)
+        K = np.multiply(u[:, None, None, :], P[1])  # (n, 3 rows, 4 cols, B)
+        K += P[0]
+        tmp = np.multiply(v[:, None, None, :], P[2])
+        K += tmp
+        F = np.empty((n, 4, 3, b))  # F[i]: the frame of joint i; the end pose after
+        F[0] = self._c0
+        end = np.empty((4, 3, b))
+        (F[1] if n > 1 else end)[...] = K[0].swapaxes(0, 1)
+        t = np.empty((4, 3, b))
+        for i in range(1, n):
+            M = F[i]
+            out = F[i + 1] if i + 1 < n else end
+            Ki = K[i]
+            np.multiply(M[0][None], Ki[0][:, None], out=out)
+            np.multiply(M[1][None], Ki[1][:, None], out=t)
+            out += t
+            np.multiply(M[2][None], Ki[2][:, None], out=t)
+            out += t
+            out[3] += M[3]
+        return end, (F if frames else None)
 
     def pose_jacobian_soa(self, qT: Any) -> tuple[Any, Any]:
         """End pose columns ``(4, 3, B)`` and geometric Jacobian ``(6, n, B)`` of ``qT``.
