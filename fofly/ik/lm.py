@@ -27,6 +27,8 @@ from typing import Any
 
 import numpy as np
 
+from ._backend import Backend
+
 __all__ = ["LMState", "Solver", "stalled"]
 
 MU_START = 1.0
@@ -40,19 +42,24 @@ STALL_EVERY = 5
 STALL_RATIO = 0.5
 
 
-def _cholesky_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Solve ``A x = b`` for SPD ``A`` (m, m, B) and ``b`` (m, B), row by row elementwise."""
+def _copy(x: Any) -> Any:
+    return x.copy() if isinstance(x, np.ndarray) else x.clone()
+
+
+def _cholesky_solve(A: Any, b: Any) -> Any:
+    """Solve ``A x = b`` for SPD ``A`` (m, m, B) and ``b`` (m, B), row by row elementwise
+    (numpy or torch)."""
     m = A.shape[0]
-    L = np.zeros_like(A)
+    L = A * 0.0
     for j in range(m):
-        s = A[j:, j].copy()
+        s = _copy(A[j:, j])
         for k in range(j):
             s -= L[j:, k] * L[j, k]
-        d = np.sqrt(s[0])
+        d = s[0] ** 0.5
         L[j, j] = d
         if j + 1 < m:
             L[j + 1 :, j] = s[1:] / d
-    y = b.copy()
+    y = _copy(b)
     for k in range(m):
         y[k] /= L[k, k]
         if k + 1 < m:
@@ -67,21 +74,28 @@ def _cholesky_solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
 class LMState:
     """The rows being iterated: joints, pose, Jacobian, residual, damping, counters."""
 
-    __slots__ = ("E", "Ec", "J", "M", "attempt", "e", "it", "mu", "pos", "q", "rot", "target")
+    #: numbers in the backend's arrays; bookkeeping (targets, attempts, counters) in numpy
+    NUMBERS = ("E", "Ec", "J", "M", "e", "mu", "pos", "q", "rot")
+    BOOK = ("attempt", "it", "target")
+    __slots__ = (*NUMBERS, *BOOK, "bk")
 
-    def __init__(self, **kw: Any) -> None:
-        for k in self.__slots__:
+    def __init__(self, bk: Backend, **kw: Any) -> None:
+        self.bk = bk
+        for k in (*self.NUMBERS, *self.BOOK):
             setattr(self, k, kw[k])
 
     def take(self, idx: np.ndarray) -> LMState:
         """The rows ``idx`` (batch axis last everywhere)."""
-        return LMState(**{k: getattr(self, k)[..., idx] for k in self.__slots__})
+        ti = self.bk.index(idx)
+        kw = {k: getattr(self, k)[..., ti] for k in self.NUMBERS}
+        kw.update({k: getattr(self, k)[idx] for k in self.BOOK})
+        return LMState(self.bk, **kw)
 
     @staticmethod
     def concat(a: LMState, b: LMState) -> LMState:
-        return LMState(
-            **{k: np.concatenate([getattr(a, k), getattr(b, k)], -1) for k in LMState.__slots__}
-        )
+        kw = {k: a.bk.concat([getattr(a, k), getattr(b, k)]) for k in LMState.NUMBERS}
+        kw.update({k: np.concatenate([getattr(a, k), getattr(b, k)]) for k in LMState.BOOK})
+        return LMState(a.bk, **kw)
 
     @property
     def size(self) -> int:
@@ -91,21 +105,25 @@ class LMState:
 def stalled(s: LMState) -> np.ndarray:
     """Rows that failed their progress check this iteration (and advance the checkpoint)."""
     check = (s.it > 0) & (s.it % STALL_EVERY == 0)
-    bad = check & (s.E > STALL_RATIO * s.Ec)
-    s.Ec = np.where(check, s.E, s.Ec)
+    if not check.any():
+        return check
+    bad = check & s.bk.to_numpy(s.E > STALL_RATIO * s.Ec)
+    s.Ec = s.bk.xp.where(s.bk.index(check), s.E, s.Ec)
     return bad
 
 
 class Solver:
     """The per-robot constants and the batched iteration."""
 
-    def __init__(self, robot: Any, targets34T: np.ndarray) -> None:
+    def __init__(self, robot: Any, targets34T: np.ndarray, bk: Backend | None = None) -> None:
         self.robot = robot
+        self.bk = bk = bk or Backend()
         self.n = robot.dof
-        self.lower = np.asarray(robot.lower, dtype=np.float64)[:, None]
-        self.upper = np.asarray(robot.upper, dtype=np.float64)[:, None]
-        self.targets = targets34T  # (4, 3, K): columns of each target's top rows
-        mid = ((self.lower + self.upper) / 2.0).copy()
+        lower = np.asarray(robot.lower, dtype=np.float64)[:, None]
+        upper = np.asarray(robot.upper, dtype=np.float64)[:, None]
+        self.lower, self.upper = bk.asarray(lower), bk.asarray(upper)
+        self.targets = bk.asarray(targets34T)  # (4, 3, K): columns of each target's top rows
+        mid = ((lower + upper) / 2.0).copy()
         J = robot.pose_and_jacobian(mid, batch_last=True)[1][:, :, 0]
         arms = np.linalg.norm(J[:3], axis=0)[~robot.prismatic]
         reach = float(arms.max()) if arms.size and arms.max() > 0 else 1.0
@@ -114,37 +132,40 @@ class Solver:
     # -- evaluation ------------------------------------------------------------------------
     def evaluate(self, q: np.ndarray, target: np.ndarray) -> tuple[Any, ...]:
         """Pose columns, weighted Jacobian, residual, cost, position and rotation errors."""
+        xp = self.bk.xp
         M, J = self.robot.pose_and_jacobian(q, batch_last=True)
-        T = self.targets[..., target]
+        T = self.targets[..., self.bk.index(target)]
         dp = T[3] - M[3]
-        pos = np.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+        pos = xp.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
         R = T[0][:, None] * M[0][None] + T[1][:, None] * M[1][None]
         R += T[2][:, None] * M[2][None]  # R* R^T (3, 3, B)
         wx = 0.5 * (R[2, 1] - R[1, 2])
         wy = 0.5 * (R[0, 2] - R[2, 0])
         wz = 0.5 * (R[1, 0] - R[0, 1])
         c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
-        sn = np.sqrt(wx * wx + wy * wy + wz * wz)
-        rot = np.arctan2(sn, c)
-        f = np.where(sn > 1e-300, rot / np.maximum(sn, 1e-300), 1.0)
-        e = np.stack([dp[0] * self.w, dp[1] * self.w, dp[2] * self.w, wx * f, wy * f, wz * f])
+        sn = xp.sqrt(wx * wx + wy * wy + wz * wz)
+        rot = xp.arctan2(sn, c)
+        f = xp.where(sn > 1e-300, rot / self.bk.floor(sn, 1e-300), 1.0)
+        e = xp.stack([dp[0] * self.w, dp[1] * self.w, dp[2] * self.w, wx * f, wy * f, wz * f])
         J[:3] *= self.w
         E = _half_sq(e)
         return M, J, e, E, pos, rot
 
     def start(self, q: np.ndarray, target: np.ndarray, attempt: np.ndarray) -> LMState:
         """Rows from start points ``q`` (n, B) (projected into the box)."""
-        q = np.clip(q, self.lower, self.upper)
+        q = self.bk.clip(self.bk.asarray(q), self.lower, self.upper)
         M, J, e, E, pos, rot = self.evaluate(q, target)
         b = q.shape[1]
         return LMState(
-            q=q, M=M, J=J, e=e, E=E, pos=pos, rot=rot, target=target, attempt=attempt,
-            mu=np.full(b, MU_START), it=np.zeros(b, np.int64), Ec=E.copy(),
+            self.bk, q=q, M=M, J=J, e=e, E=E, pos=pos, rot=rot, target=target,
+            attempt=attempt, mu=self.bk.full(b, MU_START), it=np.zeros(b, np.int64),
+            Ec=self.bk.copy(E),
         )  # fmt: skip
 
     # -- one iteration ---------------------------------------------------------------------
     def step(self, s: LMState) -> LMState:
         """One damped step for every row; rejected steps keep the row's point."""
+        bk, xp = self.bk, self.bk.xp
         J, e, q = s.J, s.e, s.q
         g = J[0] * e[0]
         for r in range(1, 6):
@@ -158,7 +179,7 @@ class Solver:
             A = Jm[:, None, 0] * Jm[None, :, 0]
             for i in range(1, self.n):
                 A += Jm[:, None, i] * Jm[None, :, i]
-            d = np.arange(6)
+            d = bk.arange(6)
             A[d, d] += lam
             y = _cholesky_solve(A, e)
             dq = Jm[0] * y[0]
@@ -168,22 +189,23 @@ class Solver:
             A = Jm[0][:, None] * Jm[0][None]
             for r in range(1, 6):
                 A += Jm[r][:, None] * Jm[r][None]
-            d = np.arange(self.n)
+            d = bk.arange(self.n)
             A[d, d] += lam
             dq = _cholesky_solve(A, g * free)
-        qn = np.clip(q + dq, self.lower, self.upper)
+        qn = bk.clip(q + dq, self.lower, self.upper)
         M, Jn, en, En, pos, rot = self.evaluate(qn, s.target)
         ok = En < s.E
-        rej = np.flatnonzero(~ok)
-        if rej.size:  # a rejected step keeps the row's point (most steps are accepted)
+        rej_np = np.flatnonzero(~bk.to_numpy(ok))
+        if rej_np.size:  # a rejected step keeps the row's point (most steps are accepted)
+            rej = bk.index(rej_np)
             qn[:, rej] = q[:, rej]
             M[..., rej] = s.M[..., rej]
             Jn[..., rej] = J[..., rej]
             en[:, rej] = e[:, rej]
             En[rej], pos[rej], rot[rej] = s.E[rej], s.pos[rej], s.rot[rej]
         return LMState(
-            q=qn, M=M, J=Jn, e=en, E=En, pos=pos, rot=rot,
-            mu=np.where(ok, np.maximum(s.mu * 0.5, MU_MIN), s.mu * 4.0),
+            bk, q=qn, M=M, J=Jn, e=en, E=En, pos=pos, rot=rot,
+            mu=xp.where(ok, bk.floor(s.mu * 0.5, MU_MIN), s.mu * 4.0),
             it=s.it + 1, Ec=s.Ec, target=s.target, attempt=s.attempt,
         )  # fmt: skip
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from ..errors import ArgumentTypeError, ArgumentValueError, check_int, check_real
 from ..robots.targets import check_target
+from ._backend import backend_for
 from .lm import MU_MAX, LMState, Solver, stalled
 from .result import IKResult
 from .sampling import streams
@@ -126,8 +127,11 @@ def solve(
     IKResult
         joints ``(K, S, n)`` (NaN-padded), success, n_solutions, errors, counters.
 
-    numpy in, numpy out; a torch ``targets`` tensor gives torch ``joints`` and errors on its
-    device (the iteration itself runs in numpy on the CPU).  Unreachable targets come back
+    numpy in, numpy out; a torch ``targets`` tensor runs the same iteration in torch on the
+    tensor's device and gives torch ``joints`` and errors there (tested on the CPU; the
+    CUDA path is untested).  numpy and torch agree to rounding, not to the bit (their
+    ``sin`` / ``cos`` differ), so their solutions may differ where an attempt's fate is
+    decided by the last bits.  Unreachable targets come back
     with ``success=False`` and their best attempt; bad input raises
     :class:`~fofly.errors.ArgumentValueError` / :class:`~fofly.errors.ArgumentTypeError`
     (or :class:`~fofly.errors.UnknownNameError` for a robot name) naming the argument.
@@ -168,8 +172,9 @@ def solve(
         raise ArgumentValueError("restarts must be >= 1 when there is no x0 or global stage")
     fixed_q = np.stack(fixed, 1) if fixed else np.zeros((K, 0, n))
 
-    solver = Solver(robot, np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0)))
-    lo, hi = solver.lower[:, 0], solver.upper[:, 0]
+    bk = backend_for(torch_device)
+    solver = Solver(robot, np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0)), bk)
+    lo, hi = np.asarray(robot.lower), np.asarray(robot.upper)
     status = np.zeros((K, A), np.int8)
     res_q = np.zeros((K, A, n))
     res_E = np.full((K, A), np.inf)
@@ -209,16 +214,17 @@ def solve(
 
     launch()
     while state is not None and state.size:
-        conv = (state.pos <= pos_tol) & (state.rot <= rot_tol)
-        fail = ~conv & ((state.it >= max_iter) | (state.mu >= MU_MAX) | stalled(state))
+        conv = bk.to_numpy((state.pos <= pos_tol) & (state.rot <= rot_tol))
+        runaway = bk.to_numpy(state.mu >= MU_MAX)
+        fail = ~conv & ((state.it >= max_iter) | runaway | stalled(state))
         dead = settled[state.target]
         done = conv | fail | dead
         if done.any():
             idx = np.flatnonzero(done & ~dead)
             tg, at = state.target[idx], state.attempt[idx]
             status[tg, at] = np.where(conv[idx], CONVERGED, FAILED)
-            res_q[tg, at] = state.q[:, idx].T
-            res_E[tg, at] = state.E[idx]
+            res_q[tg, at] = bk.to_numpy(state.q[:, bk.index(idx)]).T
+            res_E[tg, at] = bk.to_numpy(state.E[bk.index(idx)])
             np.subtract.at(running, state.target[done], 1)
             state = state.take(np.flatnonzero(~done))
             touched = np.unique(tg)
@@ -246,8 +252,8 @@ def solve(
     if timed_out and state is not None and state.size:
         tg, at = state.target, state.attempt
         status[tg, at] = FAILED
-        res_q[tg, at] = state.q.T
-        res_E[tg, at] = state.E
+        res_q[tg, at] = bk.to_numpy(state.q).T
+        res_E[tg, at] = bk.to_numpy(state.E)
     if timed_out:
         status[status == PENDING] = FAILED  # never run: not counted, not chosen
     chosen, count, _ = select(status, res_q, S, min_distance)

@@ -113,12 +113,21 @@ def test_eq25_target_reaches_the_paper_fitness_floor(arm):
         assert f <= float(problem.evaluate(res.joints[0, 0]))
 
 
-def test_torch_targets_give_torch_joints(arm, targets):
-    res = fofly.ik.solve(arm, torch.from_numpy(targets[:2]), seed=0, **TOL)
+def test_torch_targets_run_in_torch_and_give_torch_joints(arm, targets):
+    T = targets[:4]
+    res = fofly.ik.solve(arm, torch.from_numpy(T), seed=0, **TOL)
     assert isinstance(res.joints, torch.Tensor) and res.joints.device.type == "cpu"
-    np.testing.assert_array_equal(
-        res.joints.numpy(), fofly.ik.solve(arm, targets[:2], seed=0, **TOL).joints
-    )
+    assert isinstance(res.position_error, torch.Tensor)
+    J = res.joints.numpy()
+    assert res.success.all() and _inside(arm, J)
+    pos, rot = arm.pose_error(J[:, 0], T)
+    assert np.all(pos <= 1e-2) and np.all(rot <= 1e-5)
+    again = fofly.ik.solve(arm, torch.from_numpy(T), seed=0, **TOL)
+    np.testing.assert_array_equal(again.joints.numpy(), J)
+    batch = fofly.ik.solve(arm, torch.from_numpy(T), seed=[5, 6, 7, 8], **TOL)
+    for k in range(4):
+        alone = fofly.ik.solve(arm, torch.from_numpy(T[k]), seed=5 + k, **TOL)
+        np.testing.assert_array_equal(alone.joints.numpy()[0], batch.joints.numpy()[k])
 
 
 def test_robot_by_name_and_bad_input(arm):
