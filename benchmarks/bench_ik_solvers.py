@@ -11,7 +11,7 @@ one target, limit violations, solutions per target with ``num_solutions=8``, the
 eq. 25 target (eq. 24 fitness <= 1.5e-10 in 50 seeds, time per seed), and the global stage
 ("hmfoa") on the hard set.
 
-pytorch-kinematics (10 retries x 50 iterations, its documented settings) is slow, so it runs
+pytorch-kinematics (10 retries x 50 iterations, its defaults otherwise) is slow, so it runs
 on the first ``--pk-targets`` targets of each set (printed); its targets/s is per target.
 
     pip install -e '.[ik-bench]'    # roboticstoolbox-python (installs with numpy >= 2)
@@ -71,7 +71,6 @@ def run_pk(arm, T, tight):
     ik = pk.PseudoInverseIK(
         arm.chain, max_iterations=50, num_retries=10, joint_limits=lim,
         early_stopping_any_converged=True, pos_tolerance=tight[0], rot_tolerance=tight[1],
-        lr=0.2,
     )  # fmt: skip
     t = time.perf_counter()
     sol = ik.solve(pk.Transform3d(matrix=torch.from_numpy(T)))
@@ -122,7 +121,7 @@ def main() -> None:
     ap.add_argument("--pk-targets", type=int, default=None)
     args = ap.parse_args()
     n_main, n_hard = (500, 100) if args.quick else (10_000, 1_000)
-    n_pk = args.pk_targets or (50 if args.quick else 500)
+    n_pk = args.pk_targets or (50 if args.quick else 200)
     n_lat, n_multi = (20, 20) if args.quick else (200, 200)
     print(f"targets {n_main} + hard {n_hard} per arm (seed 0); pk on the first {n_pk}; "
           f"latency over {n_lat} single targets; num_solutions=8 on {n_multi}; "
