@@ -29,7 +29,7 @@ def select(
     chosen = np.full((K, num), -1, dtype=np.int64)
     count = np.zeros(K, dtype=np.int64)
     rows = np.arange(K)
-    for a in range(A):
+    for a in range(int(prefix.max(initial=0))):  # only resolved attempts can be chosen
         cand = (status[:, a] == CONVERGED) & (a < prefix) & (count < num)
         if not cand.any():
             continue
