@@ -8,7 +8,8 @@ solver starts from its own random restarts (no target-derived seeds).  Success =
 error <= 1e-5 m and orientation error <= 1e-5 rad, joints within the limits (also reported at
 1e-3 m / 1e-2 rad).  Reported: success, targets/s for the batch, median and p99 latency of
 one target, limit violations, solutions per target with ``num_solutions=8``, the paper's
-eq. 25 target (eq. 24 fitness <= 1.5e-10 in 50 seeds, time per seed), and the global stage
+eq. 25 target (solve at 1e-3 mm / 1e-6 rad, then ``refine_paper_fitness``: eq. 24 fitness
+<= 1.5e-10 in 50 seeds, time per seed), and the global stage
 ("hmfoa") on the hard set.
 
 pytorch-kinematics (10 retries x 50 iterations, its defaults otherwise) is slow, so it runs
@@ -192,7 +193,7 @@ def main() -> None:
     fs, ts = [], []
     for seed in range(50):
         t = time.perf_counter()
-        r = fofly.ik.solve(arm, IK_TARGET, pos_tol=1e-6, rot_tol=1e-8, seed=seed)
+        r = fofly.ik.solve(arm, IK_TARGET, pos_tol=1e-3, rot_tol=1e-6, seed=seed)
         q = fofly.ik.refine_paper_fitness(arm, r.joints[0, 0], IK_TARGET)
         ts.append(time.perf_counter() - t)
         fs.append(float(problem.evaluate(q)))

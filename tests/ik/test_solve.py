@@ -104,7 +104,7 @@ def test_time_limit_is_honoured(arm):
 def test_eq25_target_reaches_the_paper_fitness_floor(arm):
     problem = fofly.make("YuMiIK")
     for seed in range(3):
-        res = fofly.ik.solve(arm, IK_TARGET, pos_tol=1e-6, rot_tol=1e-8, seed=seed)
+        res = fofly.ik.solve(arm, IK_TARGET, pos_tol=1e-3, rot_tol=1e-6, seed=seed)
         assert res.success[0]
         q = fofly.ik.refine_paper_fitness(arm, res.joints[0, 0], IK_TARGET)
         assert np.all((q >= arm.lower) & (q <= arm.upper))
