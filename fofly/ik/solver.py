@@ -19,10 +19,12 @@ __all__ = ["solve"]
 
 #: Attempts of one target run side by side in "lanes" when few targets are left open: at small
 #: batches an iteration costs about the same for 1 row as for dozens, so the last, hardest
-#: targets get up to ``MAX_LANES`` attempts at once, within about ``ROW_BUDGET`` rows in all.
+#: targets get up to ``MAX_LANES`` attempts at once (``FIRST_LANES`` first, more as a target
+#: uses up attempts), within about ``ROW_BUDGET`` rows in all.
 #: The solutions do not depend on the lanes (attempt-order selection, fofly.ik.selection).
-ROW_BUDGET = 256
-MAX_LANES = 16
+ROW_BUDGET = 1024
+MAX_LANES = 64
+FIRST_LANES = 16  # a target's lanes then grow with the attempts it has used
 
 
 def _is_torch(x: Any) -> bool:
@@ -99,8 +101,8 @@ def solve(
     max_iter:
         Iterations per attempt (a start); an attempt whose damping runs away stops earlier.
     restarts:
-        Random starts per target after ``x0`` and the global stage's seed (default 128, or
-        ``64 + 16 S`` with ``num_solutions=S``; only hard targets use many), drawn uniformly
+        Random starts per target after ``x0`` and the global stage's seed (default 512, or
+        ``256 + 32 S`` with ``num_solutions=S``; only hard targets use many), drawn uniformly
         within the limits from the target's stream (see :mod:`fofly.ik.sampling`).
     num_solutions:
         S: up to S solutions per target, pairwise at least ``min_distance`` apart (L-inf,
@@ -151,7 +153,7 @@ def solve(
     S = check_int("num_solutions", num_solutions, minimum=1)
     min_distance = check_real("min_distance", min_distance, minimum=0.0)
     if restarts is None:
-        restarts = 128 if S == 1 else 64 + 16 * S
+        restarts = 512 if S == 1 else 256 + 32 * S
     restarts = check_int("restarts", restarts, minimum=0)
     if time_limit is not None:
         time_limit = check_real("time_limit", time_limit, positive=True, finite=False)
@@ -190,7 +192,8 @@ def solve(
     def launch() -> None:
         nonlocal state
         n_open = max(1, int(np.count_nonzero(~settled)))
-        lanes = max(S, min(MAX_LANES, ROW_BUDGET // n_open), 1)
+        cap = max(1, min(MAX_LANES, ROW_BUDGET // n_open))
+        lanes = np.maximum(S, np.minimum(cap, np.maximum(FIRST_LANES, next_a)))
         want = np.where(settled, 0, np.minimum(lanes - running, A - next_a))
         want = np.maximum(want, 0)
         if not want.any():
