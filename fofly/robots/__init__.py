@@ -4,6 +4,8 @@
 >>> arm = robots.make("yumi-left")          # the paper's Table 1, mm and radians
 >>> arm.fk([0.0] * 7).shape                 # fast batched FK, numpy or torch
 (4, 4)
+>>> arm.jacobian([0.0] * 7).shape           # analytic geometric Jacobian (also pose, pose_error)
+(6, 7)
 >>> mine = robots.from_urdf("my_arm.urdf", end_link="tool0")   # doctest: +SKIP
 
 A third-party package adds a robot by declaring, in its own ``pyproject.toml``::

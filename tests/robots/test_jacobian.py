@@ -55,10 +55,9 @@ def test_jacobian_matches_pytorch_kinematics_and_finite_differences(arm):
     J = arm.jacobian(q)
     assert J.shape == (64, 6, arm.dof) and J.dtype == np.float64
     ref = arm.chain.jacobian(torch.from_numpy(q)).numpy()
-    scale = max(1.0, float(np.abs(arm.pose(q)[..., :3, 3]).max()))  # the length unit's size
-    np.testing.assert_allclose(J, ref, rtol=0, atol=1e-9 * scale)
-    fd = _fd_jacobian(arm, q, 1e-3)
-    np.testing.assert_allclose(J, fd, rtol=0, atol=1e-9 * scale)
+    np.testing.assert_allclose(J, ref, rtol=0, atol=1e-9)
+    fd = _fd_jacobian(arm, q, 1e-3)  # error ~1e-10 in mm on yumi-left, ~1e-13 in m
+    np.testing.assert_allclose(J, fd, rtol=0, atol=1e-9)
 
 
 @pytest.mark.parametrize("arm", ARMS, ids=lambda a: a.name)
