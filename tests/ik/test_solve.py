@@ -168,3 +168,23 @@ def test_global_stage_seeds_the_local_solver(arm, targets):
     assert res.success.all() and res.settings["global_fk_evaluations"] > 0
     with pytest.raises(ArgumentTypeError, match="global_stage"):
         fofly.ik.solve(arm, IK_TARGET, global_stage=3)
+
+
+def test_a_urdf_arm_in_metres_with_a_prismatic_joint():
+    urdf = """<robot name="slider">
+  <link name="base"/><link name="l1"/><link name="l2"/><link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.2"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.1 0 0" rpy="0 0.3 0"/><axis xyz="0.6 0 0.8"/>
+    <limit lower="-0.2" upper="0.4" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="tool"/>
+    <origin xyz="0 0.15 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+</robot>"""
+    slider = robots.from_urdf(urdf, "tool")  # 3 joints: the joint-space (n < 6) system
+    q = slider.random_joints(np.random.default_rng(4), 20)
+    res = fofly.ik.solve(slider, slider.pose(q), seed=0)  # default tolerances: 1e-5 m
+    assert res.success.all() and _inside(slider, res.joints)
+    assert np.all(res.position_error <= 1e-5) and np.all(res.orientation_error <= 1e-5)
