@@ -189,6 +189,18 @@ class Robot:
         M = self._kernel.pose34(self._check_q(q))
         return rigid_errors(M, T[..., :3, :])
 
+    def pose_l1(self, q: Any, target34: Any, weights34: Any) -> Any:
+        """``sum(weights34 * |target34 - FK(q)[:3]|)`` over the 12 entries (eqs. 22-24).
+
+        ``target34`` (numpy, ``(..., 3, 4)``, the top rows of checked targets) broadcasts
+        against ``q.shape[:-1] + (3, 4)``; ``weights34`` is one (3, 4) numpy array (eq. 24:
+        1 on the rotation, ``lambda`` x mm per unit on the position).  The sum runs in a fixed
+        order, so a row's value does not depend on its batch.  Same library as ``q``.
+        """
+        return self._kernel.fitness(
+            self._check_q(q), np.asarray(target34, np.float64), np.asarray(weights34, np.float64)
+        )
+
     def fk_reference(self, q: Any) -> Any:
         """The same poses from pytorch-kinematics' ``chain.forward_kinematics`` (torch out).
 

@@ -122,3 +122,14 @@ def test_fk_reference_does_not_move_the_chain():
     assert arm.chain is before and str(arm.chain.device) == str(dev)
     meta = arm._chain_on("meta")  # a copy on another device; the robot's chain stays put
     assert meta is not arm.chain and str(arm.chain.device) == str(dev)
+
+
+def test_pose_l1_is_the_weighted_entry_sum():
+    arm = robots.make("yumi-left")
+    q = arm.random_joints(np.random.default_rng(6), 5)
+    T = arm.pose(arm.random_joints(np.random.default_rng(7), 5))
+    w = np.ones((3, 4))
+    w[:, 3] = 0.01
+    expect = (np.abs(T[:, :3] - arm.pose(q)[:, :3]) * w).sum((1, 2))
+    np.testing.assert_allclose(arm.pose_l1(q, T[:, :3], w), expect, rtol=1e-14, atol=0)
+    np.testing.assert_array_equal(arm.pose_l1(q[2], T[2, :3], w), arm.pose_l1(q, T[:, :3], w)[2])
