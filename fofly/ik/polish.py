@@ -85,7 +85,7 @@ def refine_paper_fitness(
         rn, Jn, fn = _entries(robot, qn, T, w)
         ok = fn < f
         alpha = np.where(ok, np.minimum(1.0, 2.0 * alpha), 0.25 * alpha)
-        if np.all(alpha < 1e-6):  # no row can improve any more
+        if np.all(alpha < 1e-2):  # four failed tries in a row: no row improves any more
             break
         q = np.where(ok, qn, q)
         r, Jr, f = np.where(ok, rn, r), np.where(ok, Jn, Jr), np.where(ok, fn, f)
