@@ -17,6 +17,13 @@ Targets (``target`` make kwarg, or ``reset(options={"target": T})``):
   from the env's ``np_random`` (``num_targets`` of them, or one); in this mode every *seeded*
   ``reset(seed=s)`` draws a new target from ``s``, and ``reset()`` without a seed keeps it.
 
+Target streams never share a run's stream: a seed ``s`` seeds ``np_random`` from
+``SeedSequence(s, spawn_key=(TARGET_SPAWN_KEY,))``, while a run seeded ``s`` uses
+``SeedSequence(s)`` or its children ``spawn_key=(k,)`` (:mod:`fofly._seeding`), so
+``IK:seed=0`` and a run with ``seed=0`` draw unrelated numbers (before this rule the run's
+first candidate was the target's joint vector).  The two can only meet for ``k =
+TARGET_SPAWN_KEY`` (more than 10^14 runs) or a seed of 2^128 or more.
+
 :meth:`IKProblem.pose_errors` gives the position error (Euclidean, mm) and the orientation
 error (rotation angle of ``R*^T R``, rad) beside the fitness; ``step()`` puts them in ``info``.
 """
@@ -32,10 +39,26 @@ import numpy as np
 from ..paper import IK_LAMBDA, IK_TARGET
 from .base import Problem, is_torch
 
-__all__ = ["ORTHONORMAL_TOL", "IKProblem", "check_target", "make_ik", "make_yumi_ik"]
+__all__ = [
+    "ORTHONORMAL_TOL",
+    "TARGET_SPAWN_KEY",
+    "IKProblem",
+    "check_target",
+    "make_ik",
+    "make_yumi_ik",
+]
 
 #: Tolerance on ``|R^T R - I|`` and ``|det R - 1|`` when a target is checked.
 ORTHONORMAL_TOL = 1e-6
+#: The spawn key that separates random-target streams from run streams (ASCII "target").
+TARGET_SPAWN_KEY = int.from_bytes(b"target", "big")
+
+
+def target_generator(seed: int) -> np.random.Generator:
+    """The generator of the random targets of seed ``seed`` (see the module docstring)."""
+    return np.random.Generator(
+        np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(TARGET_SPAWN_KEY,)))
+    )
 
 
 def check_target(T: Any, *, tol: float = ORTHONORMAL_TOL) -> np.ndarray:
@@ -43,7 +66,13 @@ def check_target(T: Any, *, tol: float = ORTHONORMAL_TOL) -> np.ndarray:
     if is_torch(T):
         T = T.detach().cpu().numpy()
     try:
-        A = np.array(T, dtype=np.float64)
+        A = np.asarray(T)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"target must be a numeric 4x4 array, got {T!r}: {exc}") from None
+    if A.dtype.kind == "c":
+        raise ValueError(f"target must be real, got a complex array (dtype {A.dtype})")
+    try:
+        A = np.array(A, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"target must be a numeric 4x4 array, got {T!r}: {exc}") from None
     if A.ndim not in (2, 3) or A.shape[-2:] != (4, 4) or (A.ndim == 3 and A.shape[0] == 0):
@@ -156,7 +185,7 @@ class IKProblem(Problem):
         w[:, 3] = self.lam * self.robot.mm_per_unit
         w.flags.writeable = False
         self._weights = w
-        gym.Env.reset(self, seed=seed)  # seeds np_random
+        self._seed_targets(seed)
         self.target_joints: np.ndarray | None = None
         if random:
             self._draw_target(self._num_random)
@@ -183,6 +212,11 @@ class IKProblem(Problem):
         # a drawn target is reached exactly at its joint vector; a given one may not be
         self.optimum = 0.0 if joints is not None else None
 
+    def _seed_targets(self, seed: int | None) -> None:
+        gym.Env.reset(self, seed=seed)  # checks the seed, records np_random_seed
+        if seed is not None:  # a stream of its own, never a run's (module docstring)
+            self._np_random = target_generator(seed)
+
     def _draw_target(self, count: int | None) -> None:
         q = self.robot.random_joints(self.np_random, () if count is None else count)
         self._set_target(self.robot.fk(q), joints=q)
@@ -206,7 +240,9 @@ class IKProblem(Problem):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Clear the counters; a seeded reset of a random-target env draws a new target."""
         given = bool(options) and "target" in options
-        obs, info = super().reset(seed=seed, options=options)
+        if seed is not None:
+            self._seed_targets(seed)
+        obs, info = super().reset(seed=None, options=options)
         if seed is not None and self.random_target and not given:
             self._draw_target(self._num_random)
         return obs, info

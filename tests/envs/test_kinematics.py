@@ -301,3 +301,57 @@ def test_ik_from_a_urdf_path(tmp_path, example_plugin):
     assert p.robot.joint_names == ("shoulder", "elbow") and p.robot.mm_per_unit == 1000.0
     assert float(p.evaluate(p.target_joints)) < 1e-12
     check_env(p, skip_render_check=True)
+
+
+# -- target streams vs run streams (issue 10 item 2) -----------------------------------------
+def _builtin_algorithms() -> list[str]:
+    return sorted(n for n, info in fofly.algorithms.available().items() if info.dist == "fofly")
+
+
+@pytest.mark.parametrize("name", _builtin_algorithms())
+def test_a_random_target_is_not_a_runs_first_candidate(name):
+    """Target seed = run seed, as ``IK:seed=0`` with run seed 0: iteration 0 hits nothing."""
+    for seed in (0, [0], 7, [7]):
+        s = seed if isinstance(seed, int) else seed[0]
+        p = fofly.make("IK", seed=s)
+        algo = fofly.algorithms.make(name, p, pop_size=12, max_iter=5, seed=seed)
+        while not algo.initialized:
+            X = algo.ask()
+            F = p.evaluate(X)
+            assert float(F.min()) > 1e-3, (name, seed)
+            d = np.abs(X.reshape(-1, 7) - p.target_joints).max(axis=-1)
+            assert float(d.min()) > 1e-6, (name, seed)
+            algo.tell(X, F)
+        assert not np.allclose(algo.best_x, p.target_joints)
+
+
+def test_the_old_shared_stream_was_a_first_candidate_hit():
+    """What the test above guards against: the target from ``default_rng(s)`` is HMFOA's."""
+    p = fofly.make("IK", seed=0)
+    old = p.robot.random_joints(np.random.default_rng(0))
+    algo = fofly.algorithms.make("hmfoa", p, pop_size=12, max_iter=5, seed=[0])
+    X = algo.ask().reshape(-1, 7)
+    assert float(np.abs(X - old).max(axis=-1).min()) < 1e-12  # the old target was asked
+    assert not np.allclose(p.target_joints, old)
+
+
+def test_target_stream_is_documented_and_reproducible():
+    from fofly.envs.kinematics import TARGET_SPAWN_KEY
+
+    ss = np.random.SeedSequence(3, spawn_key=(TARGET_SPAWN_KEY,))
+    q = robots.make("yumi-left").random_joints(np.random.default_rng(ss))
+    p = fofly.make("IK", seed=3)
+    np.testing.assert_array_equal(p.target_joints, q)
+    assert p.np_random_seed == 3
+    p.reset(seed=3)
+    np.testing.assert_array_equal(p.target_joints, q)
+
+
+def test_a_complex_target_is_refused():
+    T = np.eye(4, dtype=complex)
+    with pytest.raises(ValueError, match="target must be real, got a complex"):
+        fofly.make("IK", target=T)
+    with pytest.raises(ValueError, match="target must be real, got a complex"):
+        check_target(torch.eye(4, dtype=torch.complex128))
+    with pytest.raises(ValueError, match="target must be real"):
+        fofly.make("YuMiIK").reset(options={"target": T + 1e-3j})
