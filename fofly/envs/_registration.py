@@ -26,9 +26,11 @@ def _checked(target: str, env_id: str) -> Callable[..., Any]:
     """An env creator that names the accepted kwargs when given an unknown one."""
 
     def create(**kwargs: Any) -> Any:
-        kwargs.pop("render_mode", None)  # fofly problems do not render
+        render_mode = kwargs.pop("render_mode", None)
         factory = _resolve(target)
         params = inspect.signature(factory).parameters
+        if "render_mode" in params:  # a problem that renders (the IK envs) gets the mode
+            kwargs["render_mode"] = render_mode
         if not any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
             accepted = [n for n, p in params.items() if p.kind is not p.VAR_POSITIONAL]
             unknown = sorted(set(kwargs) - set(accepted))

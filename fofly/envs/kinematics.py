@@ -25,7 +25,14 @@ first candidate was the target's joint vector).  The two can only meet for ``k =
 TARGET_SPAWN_KEY`` (more than 10^14 runs) or a seed of 2^128 or more.
 
 :meth:`IKProblem.pose_errors` gives the position error (Euclidean, mm) and the orientation
-error (rotation angle of ``R*^T R``, rad) beside the fitness; ``step()`` puts them in ``info``.
+error (rotation angle of ``R*^T R``, rad) beside the fitness; ``step()`` puts them in ``info``,
+and the ``info`` of ``reset()`` and ``step()`` carries the target (``info["target"]``, the 4x4
+or the stack).
+
+``render_mode="rgb_array"``: :meth:`IKProblem.render` draws the arm at the current candidate
+(the last ``step()`` action, else the best so far, else the box centre) and the target
+frame(s) with :func:`fofly.robots.drawing.draw_arm`, as an ``(H, W, 3)`` uint8 array
+(matplotlib, the ``fofly[plot]`` extra).
 """
 
 from __future__ import annotations
@@ -153,9 +160,12 @@ class IKProblem(Problem):
     device:
         ``None`` computes where the input lives (numpy on the CPU); ``"cuda"`` also sends
         numpy input to the GPU (results come back as numpy).
+    render_mode:
+        ``None`` or ``"rgb_array"`` (see the module doc).
     """
 
     kind: ClassVar[str] = "ik"
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(
         self,
@@ -167,8 +177,18 @@ class IKProblem(Problem):
         num_targets: int | None = None,
         device: Any = None,
         name: str | None = None,
+        render_mode: str | None = None,
     ) -> None:
         from ..robots import resolve
+
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self._figure: Any = None
+        self._last_action: np.ndarray | None = None
 
         self.robot = resolve(robot)
         self.lam = _check_lam(lam)
@@ -243,6 +263,7 @@ class IKProblem(Problem):
         if seed is not None:
             self._seed_targets(seed)
         obs, info = super().reset(seed=None, options=options)
+        self._last_action = None
         if seed is not None and self.random_target and not given:
             self._draw_target(self._num_random)
         return obs, info
@@ -314,13 +335,43 @@ class IKProblem(Problem):
         return D.reshape(*D.shape[:-2], 12)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Evaluate one candidate; ``info`` adds ``position_error`` (mm) and
-        ``orientation_error`` (rad)."""
+        """Evaluate one candidate; ``info`` adds ``position_error`` (mm),
+        ``orientation_error`` (rad) and ``target``."""
         obs, reward, terminated, truncated, info = super().step(action)
-        pos, ang = self.pose_errors(np.asarray(action))
+        x = np.array(action, dtype=np.float64)
+        self._last_action = x
+        pos, ang = self.pose_errors(x)
         info["position_error"] = float(pos)
         info["orientation_error"] = float(ang)
         return obs, reward, terminated, truncated, info
+
+    def _info(self, fitness: float | None = None) -> dict[str, Any]:
+        info = super()._info(fitness)
+        info["target"] = self.target  # reset() and step() both say what is aimed at
+        return info
+
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """The arm at the current candidate and the target frame(s): ``(H, W, 3)`` uint8."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                f"{self.name}: render() without a render_mode; make the env with "
+                "render_mode='rgb_array'"
+            )
+            return None
+        from ..robots.drawing import draw_arm, figure_rgb
+
+        q = self._last_action if self._last_action is not None else self._observation()
+        if self._figure is None:
+            self._figure = draw_arm(self.robot, q, self._target, title=self.name)
+        else:
+            ax = self._figure.axes[0]
+            ax.cla()
+            draw_arm(self.robot, q, self._target, ax=ax, title=self.name)
+        return figure_rgb(self._figure)
+
+    def close(self) -> None:
+        self._figure = None
+        super().close()
 
 
 def make_yumi_ik(
@@ -330,6 +381,7 @@ def make_yumi_ik(
     seed: int | None = None,
     num_targets: int | None = None,
     device: Any = None,
+    render_mode: str | None = None,
 ) -> IKProblem:
     """``fofly/YuMiIK-v0``: the paper's problem, YuMi left arm and the eq. 25 target."""
     return IKProblem(
@@ -340,6 +392,7 @@ def make_yumi_ik(
         num_targets=num_targets,
         device=device,
         name="YuMiIK",
+        render_mode=render_mode,
     )
 
 
@@ -355,6 +408,7 @@ def make_ik(
     seed: int | None = None,
     num_targets: int | None = None,
     device: Any = None,
+    render_mode: str | None = None,
 ) -> IKProblem:
     """``fofly/IK-v0``: any registered robot (``robot=``) or a URDF (``urdf=``, ``end_link=``;
     ``length_unit`` of the URDF, default metres), a random target unless ``target=`` is given."""
@@ -367,4 +421,12 @@ def make_ik(
         robot = from_urdf(urdf, end_link, root_link=root_link, length_unit=unit)
     elif end_link is not None or root_link is not None or length_unit is not None:
         raise ValueError("end_link=, root_link= and length_unit= apply to urdf= only")
-    return IKProblem(robot, target, lam=lam, seed=seed, num_targets=num_targets, device=device)
+    return IKProblem(
+        robot,
+        target,
+        lam=lam,
+        seed=seed,
+        num_targets=num_targets,
+        device=device,
+        render_mode=render_mode,
+    )

@@ -355,3 +355,32 @@ def test_a_complex_target_is_refused():
         check_target(torch.eye(4, dtype=torch.complex128))
     with pytest.raises(ValueError, match="target must be real"):
         fofly.make("YuMiIK").reset(options={"target": T + 1e-3j})
+
+
+# -- rendering and info ----------------------------------------------------------------------
+def test_the_ik_env_renders_the_arm_at_the_current_candidate():
+    env = gym.make("fofly/IK-v0", robot="franka-panda", seed=1, render_mode="rgb_array")
+    assert "rgb_array" in env.metadata["render_modes"]
+    _, info = env.reset(seed=1)
+    np.testing.assert_array_equal(info["target"], env.unwrapped.target)
+    first = env.render()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    q = env.unwrapped.target_joints
+    *_, info = env.step(q)
+    np.testing.assert_array_equal(info["target"], env.unwrapped.target)
+    at_target = env.render()
+    assert at_target.shape == first.shape and not np.array_equal(first, at_target)
+    env.step(env.unwrapped.lower * 0.5 + q * 0.5)
+    assert not np.array_equal(env.render(), at_target)
+    env.step(q)
+    np.testing.assert_array_equal(env.render(), at_target)  # same candidate, same pixels
+    check_env(env.unwrapped)  # with the render check
+
+
+def test_render_without_a_mode_and_a_bad_mode():
+    p = fofly.make("YuMiIK")
+    assert p.render_mode is None
+    with pytest.warns(UserWarning, match="render_mode='rgb_array'"):
+        assert p.render() is None
+    with pytest.raises(ValueError, match="render_mode must be None or one of"):
+        fofly.make("IK", render_mode="human")
