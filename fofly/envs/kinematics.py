@@ -4,13 +4,17 @@ The fitness is eq. 24 of the HMFOA paper, ``f = f' + lambda f''``, with ``f'`` (
 norm of the 9 rotation entries of ``T* - T`` and ``f''`` (eq. 23) the L1 norm of its 3
 position entries **in millimetres** (``lambda = 1e-2`` per mm, the paper's setting; a robot in
 metres has its position error scaled to mm first).  ``T = FK(q)`` is the end pose
-(:meth:`fofly.robots.Robot.fk`, tested against pytorch-kinematics) and the search box is the
-robot's joint limits.
+(:meth:`fofly.robots.Robot.pose`, tested against pytorch-kinematics) and the search box is the
+robot's joint limits.  The env uses the robot's public kinematics (``pose``, ``pose_error``)
+and checks targets with :func:`fofly.robots.check_target`, as :func:`fofly.ik.solve` does;
+only the fitness runs the FK kernel behind ``pose`` in one fused pass (the same numbers, up
+to a third faster at batch 10,000 than building the 4x4 first).  Torch input runs the same
+computation in torch, on its device.
 
 Targets (``target`` make kwarg, or ``reset(options={"target": T})``):
 
-* a 4x4 rigid transform (checked: finite, last row ``0 0 0 1``, rotation orthonormal with
-  determinant +1 within ``1e-6``; the paper's eq. 25 is printed to 10 decimals), or a stack
+* a 4x4 rigid transform (checked: real, finite, last row ``0 0 0 1``, rotation orthonormal
+  with determinant +1 within ``1e-6``; the paper's eq. 25 is printed to 10 decimals), or a stack
   ``(K, 4, 4)`` of them: then ``evaluate(X)`` takes ``X`` of shape ``(K, ..., dim)`` and
   ``X[k]`` is scored against target ``k`` (e.g. one independent run per target);
 * ``"random"``: a reachable pose, the FK of a joint vector drawn uniformly within the limits
@@ -44,6 +48,7 @@ import gymnasium as gym
 import numpy as np
 
 from ..paper import IK_LAMBDA, IK_TARGET
+from ..robots.targets import ORTHONORMAL_TOL, check_target
 from .base import Problem, is_torch
 
 __all__ = [
@@ -55,8 +60,6 @@ __all__ = [
     "make_yumi_ik",
 ]
 
-#: Tolerance on ``|R^T R - I|`` and ``|det R - 1|`` when a target is checked.
-ORTHONORMAL_TOL = 1e-6
 #: The spawn key that separates random-target streams from run streams (ASCII "target").
 TARGET_SPAWN_KEY = int.from_bytes(b"target", "big")
 
@@ -66,46 +69,6 @@ def target_generator(seed: int) -> np.random.Generator:
     return np.random.Generator(
         np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(TARGET_SPAWN_KEY,)))
     )
-
-
-def check_target(T: Any, *, tol: float = ORTHONORMAL_TOL) -> np.ndarray:
-    """``T`` as a float64 rigid transform of shape (4, 4) or (K, 4, 4), or ValueError."""
-    if is_torch(T):
-        T = T.detach().cpu().numpy()
-    try:
-        A = np.asarray(T)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"target must be a numeric 4x4 array, got {T!r}: {exc}") from None
-    if A.dtype.kind == "c":
-        raise ValueError(f"target must be real, got a complex array (dtype {A.dtype})")
-    try:
-        A = np.array(A, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"target must be a numeric 4x4 array, got {T!r}: {exc}") from None
-    if A.ndim not in (2, 3) or A.shape[-2:] != (4, 4) or (A.ndim == 3 and A.shape[0] == 0):
-        raise ValueError(f"target must have shape (4, 4) or (K, 4, 4), got {A.shape}")
-    S = A.reshape(-1, 4, 4)
-    for k, M in enumerate(S):
-        where = "target" if A.ndim == 2 else f"target[{k}]"
-        if not np.all(np.isfinite(M)):
-            raise ValueError(f"{where} must be finite, got {M.tolist()}")
-        if not np.allclose(M[3], [0.0, 0.0, 0.0, 1.0], rtol=0.0, atol=tol):
-            raise ValueError(
-                f"{where} is not a rigid transform: last row {M[3].tolist()} != [0, 0, 0, 1]"
-            )
-        R = M[:3, :3]
-        err = float(np.abs(R.T @ R - np.eye(3)).max())
-        if err > tol:
-            raise ValueError(
-                f"{where} is not a rigid transform: its rotation is not orthonormal "
-                f"(max |R^T R - I| = {err:.3g} > {tol:g})"
-            )
-        det = float(np.linalg.det(R))
-        if abs(det - 1.0) > tol:
-            raise ValueError(
-                f"{where} is not a rigid transform: det(R) = {det:.6g}, expected +1 (a reflection?)"
-            )
-    return A
 
 
 def _check_lam(lam: Any) -> float:
@@ -289,6 +252,8 @@ class IKProblem(Problem):
         return torch.as_tensor(X, device=self._device), True
 
     def _fitness(self, X: Any) -> Any:
+        # eq. 24 in one fused pass of the FK kernel that Robot.pose runs (same factors, same
+        # numbers): the 4x4 of the public pose would cost up to a third more at batch 10,000
         T = self._broadcast_target(tuple(X.shape[:-1]))
         Xd, back = self._on_device(X)
         F = self.robot._kernel.fitness(Xd, T, self._weights)
@@ -298,7 +263,7 @@ class IKProblem(Problem):
         """``T* - T`` (top 3 rows) for validated ``X``, position in mm."""
         T = self._broadcast_target(tuple(X.shape[:-1]))
         Xd, back = self._on_device(X)
-        M = self.robot._kernel.pose34(Xd)
+        M = self.robot.pose(Xd)[..., :3, :]
         if is_torch(M):
             import torch
 
@@ -312,20 +277,28 @@ class IKProblem(Problem):
     def pose_errors(self, X: Any) -> tuple[Any, Any]:
         """(position error in mm, orientation error in rad) of each candidate in ``X``.
 
-        Position: ``|p* - p|`` (Euclidean).  Orientation: the angle of ``R*^T R``, computed
-        as ``2 asin(|R* - R|_F / sqrt(8))`` (accurate near 0).  Same library as ``X``; not
-        counted as evaluations.
+        :meth:`fofly.robots.Robot.pose_error` against the target(s), the position turned
+        into mm: ``|p* - p|`` (Euclidean) and the angle of ``R*^T R``.  Same library as
+        ``X``; not counted as evaluations.
         """
-        D = self._deltas(self._validate(X))
-        if is_torch(D):
-            import torch
-
-            pos = torch.linalg.vector_norm(D[..., 3], dim=-1)
-            s = torch.linalg.vector_norm(D[..., :3], dim=(-2, -1)) / math.sqrt(8.0)
-            return pos, 2.0 * torch.asin(torch.clamp(s, max=1.0))
-        pos = np.linalg.norm(D[..., 3], axis=-1)
-        s = np.sqrt(np.sum(D[..., :3] ** 2, axis=(-2, -1))) / math.sqrt(8.0)
-        return pos, 2.0 * np.arcsin(np.minimum(s, 1.0))
+        X = self._validate(X)
+        Xd, back = self._on_device(X)
+        if self._target.ndim == 2:
+            pos, ang = self.robot.pose_error(Xd, self._target)
+        else:  # row k against target k: move the target axis last to broadcast
+            self._broadcast_target(tuple(X.shape[:-1]))  # checks the shape
+            move = (
+                (lambda a: a.movedim(0, -2)) if is_torch(Xd) else (lambda a: np.moveaxis(a, 0, -2))
+            )
+            pos, ang = self.robot.pose_error(move(Xd), self._target)
+            back_axis = (
+                (lambda a: a.movedim(-1, 0)) if is_torch(pos) else (lambda a: np.moveaxis(a, -1, 0))
+            )
+            pos, ang = back_axis(pos), back_axis(ang)
+        pos = pos * self.robot.mm_per_unit
+        if back:
+            return pos.cpu().numpy(), ang.cpu().numpy()
+        return pos, ang
 
     def pose_error_entries(self, q: Any) -> Any:
         """Table 6 of the paper: the 12 entries of ``T* - T`` for each joint vector, shape

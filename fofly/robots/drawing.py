@@ -67,7 +67,7 @@ def draw_arm(
     target frame(s) ``target`` (4x4 or ``(K, 4, 4)``) dashed.  Returns the matplotlib
     ``Figure`` (a new one of ``size`` inches at ``dpi``, or ``ax.figure`` for a given 3-D
     ``ax``).  Frames: x red, y green, z blue."""
-    from ..envs.kinematics import check_target
+    from .targets import check_target
 
     require("matplotlib", "plot", "drawing the arm")
     from matplotlib.backends.backend_agg import FigureCanvasAgg

@@ -209,7 +209,6 @@ def test_many_targets_one_per_leading_row():
         (np.diag([1.0, 2.0, 1.0, 1.0]), "not orthonormal"),
         (np.diag([1.0, 1.0, -1.0, 1.0]), r"det\(R\) = -1, expected \+1"),
         ("upside-down", "4x4 transform or 'random'"),
-        ([["a"] * 4] * 4, "numeric 4x4 array"),
     ],
 )
 def test_bad_targets_are_clear_errors(target, match):
@@ -218,6 +217,11 @@ def test_bad_targets_are_clear_errors(target, match):
     p = fofly.make("YuMiIK")
     with pytest.raises(ValueError, match=match):
         p.reset(options={"target": target})
+
+
+def test_a_non_numeric_target_is_a_type_error():
+    with pytest.raises(TypeError, match="numeric 4x4 array"):
+        fofly.make("IK", target=[["a"] * 4] * 4)
 
 
 def test_paper_target_passes_the_rigid_transform_check():
@@ -349,12 +353,33 @@ def test_target_stream_is_documented_and_reproducible():
 
 def test_a_complex_target_is_refused():
     T = np.eye(4, dtype=complex)
-    with pytest.raises(ValueError, match="target must be real, got a complex"):
+    with pytest.raises(TypeError, match="target must be real, got a complex"):
         fofly.make("IK", target=T)
-    with pytest.raises(ValueError, match="target must be real, got a complex"):
+    with pytest.raises(TypeError, match="target must be real, got a complex"):
         check_target(torch.eye(4, dtype=torch.complex128))
-    with pytest.raises(ValueError, match="target must be real"):
+    with pytest.raises(TypeError, match="target must be real"):
         fofly.make("YuMiIK").reset(options={"target": T + 1e-3j})
+
+
+def test_env_checks_targets_with_the_shared_rule_and_uses_the_public_pose():
+    import fofly.robots.targets as targets
+
+    assert check_target is targets.check_target
+    p = fofly.make("IK", robot="kuka-iiwa14", num_targets=3, seed=4)  # in metres
+    Q = p.robot.random_joints(np.random.default_rng(5), (3, 2))
+    pos, ang = p.pose_errors(Q)
+    for k in range(3):
+        want_pos, want_ang = p.robot.pose_error(Q[k], p.target[k])
+        np.testing.assert_array_equal(pos[k], want_pos * 1000.0)
+        np.testing.assert_array_equal(ang[k], want_ang)
+    M = p.robot.pose(Q)
+    F = p.evaluate(Q)  # eq. 24 on the public pose, position in mm, lambda 1e-2
+    D = np.abs(p.target[:, None, :3, :] - M[..., :3, :])
+    want = D[..., :3].sum((-2, -1)) + 1e-2 * 1000.0 * D[..., 3].sum(-1)
+    np.testing.assert_allclose(F, want, rtol=1e-13, atol=0)
+    Ft = p.evaluate(torch.from_numpy(Q))
+    assert isinstance(Ft, torch.Tensor)
+    np.testing.assert_array_equal(Ft.numpy(), F)
 
 
 # -- rendering and info ----------------------------------------------------------------------
