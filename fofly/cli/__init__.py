@@ -3,7 +3,9 @@
 * ``fofly list``: the registered problems, algorithms and robots;
 * ``fofly bench``: run a grid of algorithms x problems x seeds into a results file;
 * ``fofly report``: tables (Markdown + CSV) and convergence figures from results files;
-* ``fofly demo``: the paper's headline IK experiment, HMFOA vs scipy's DE, in a minute.
+* ``fofly demo``: the paper's headline IK experiment, HMFOA vs scipy's DE, in a minute;
+* ``fofly ik``: joint vectors for target poses (:func:`fofly.ik.solve`), as a table, a file or
+  a drawing of the arm.
 
 Exit status: 0 on success, 2 for bad input (unknown names, bad numbers, a foreign or
 corrupt results file), 1 when a run fails, 130 when interrupted.
@@ -15,13 +17,13 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from . import bench, demo, listing, report
+from . import bench, demo, ik, listing, report
 from .args import UsageError
 
 __all__ = ["build_parser", "main"]
 
 # One module per subcommand, each with ``add_parser(subparsers)``; listed in help order.
-SUBCOMMANDS = (listing, bench, report, demo)
+SUBCOMMANDS = (listing, bench, report, demo, ik)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -58,6 +58,7 @@ __all__ = [
     "check_target",
     "make_ik",
     "make_yumi_ik",
+    "target_generator",
 ]
 
 #: The spawn key that separates random-target streams from run streams (ASCII "target").
