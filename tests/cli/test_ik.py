@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 
+import fofly.robots as robots
 from fofly.cli import main
 from fofly.cli.args import UsageError
 from fofly.cli.ik import pose_from_xyz, read_targets
@@ -131,3 +132,60 @@ def test_bad_input_exits_2_with_a_message(argv, message, capsys):
     code, err = _fail(argv, capsys)
     assert code == 2
     assert message in err
+
+
+# -- solving ------------------------------------------------------------------------------------
+def test_random_targets_solved_printed_and_written(tmp_path, capsys):
+    out = tmp_path / "sol.json"
+    argv = ["ik", "--robot", "kuka-iiwa14", "--random", "2", "--target-seed", "3"]
+    assert main([*argv, "--num-solutions", "2", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "joint_1" in text and "pos err (m)" in text and "2 of 2 target(s) solved" in text
+    doc = json.loads(out.read_text())
+    arm = robots.make("kuka-iiwa14")
+    T = np.array(doc["targets"])
+    assert doc["robot"] == "kuka-iiwa14" and doc["success"] == [True, True]
+    for k in range(2):
+        Q = np.array(doc["joints"][k])
+        assert 1 <= Q.shape[0] <= 2 and np.all(Q >= arm.lower) and np.all(Q <= arm.upper)
+        pos, ang = arm.pose_error(Q, T[k])
+        assert np.all(pos <= 1e-5) and np.all(ang <= 1e-5)
+        np.testing.assert_allclose(doc["position_error"][k], pos, rtol=0, atol=1e-15)
+    for suffix in ("npy", "csv"):
+        path = tmp_path / f"sol.{suffix}"
+        assert main([*argv, "--num-solutions", "2", "-o", str(path)]) == 0
+    Q = np.load(tmp_path / "sol.npy")
+    assert Q.shape == (2, 2, 7)
+    with (tmp_path / "sol.csv").open() as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows[0]["target"] == "0" and float(rows[0]["joint_1"]) == Q[0, 0, 0]
+    assert all(r["success"] == "1" for r in rows)
+    capsys.readouterr()
+
+
+def test_xyz_rpy_target_on_yumi_in_mm_and_the_plot(tmp_path, capsys):
+    arm = robots.make("yumi-left")
+    T = arm.pose(np.full(7, 0.3))
+    rpy = Rotation.from_matrix(T[:3, :3]).as_euler("xyz")
+    png = tmp_path / "arm.png"
+    argv = ["ik", "--xyz", *map(repr, T[:3, 3].tolist()), "--rpy", *map(repr, rpy.tolist())]
+    assert main([*argv, "--pos-tol", "1e-2", "--plot", str(png), "--seed", "1"]) == 0
+    assert "1 of 1 target(s) solved" in capsys.readouterr().out
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_an_unreachable_target_is_reported_not_raised(capsys):
+    far = "[[1,0,0,5000],[0,1,0,0],[0,0,1,0],[0,0,0,1]]"  # 5 m from a 0.5 m YuMi arm
+    assert main(["ik", "--pose", far, "--max-iter", "5", "--restarts", "2"]) == 0
+    out = capsys.readouterr().out
+    assert "0 of 1 target(s) solved" in out and " no" in out
+
+
+def test_urdf_robot_and_unwritable_output(tmp_path, capsys, example_plugin):
+    path = tmp_path / "arm.urdf"
+    path.write_text(robots.make("two-link").to_urdf())
+    argv = ["ik", "--urdf", str(path), "--end-link", "tip", "--random", "1"]
+    assert main(argv) == 0
+    assert "shoulder" in capsys.readouterr().out
+    code, err = _fail([*argv, "-o", str(tmp_path / "missing" / "x.npy")], capsys)
+    assert code == 2 and "cannot write" in err
