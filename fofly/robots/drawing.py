@@ -72,6 +72,7 @@ def draw_arm(
     require("matplotlib", "plot", "drawing the arm")
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     Q = np.asarray(q, dtype=np.float64)
     if Q.ndim == 1:
@@ -113,6 +114,7 @@ def draw_arm(
         ax.plot(pos[:, 0], pos[:, 1], pos[:, 2], "-", color=colour, lw=3, alpha=0.8, label=label)
         ax.scatter(pos[:-1, 0], pos[:-1, 1], pos[:-1, 2], color=colour, s=12, depthshade=False)
         _triad(ax, F[i, -1], length, lw=2)
+    ax.scatter(0.0, 0.0, 0.0, color="black", marker="s", s=30, depthshade=False)  # the root
     if targets is not None:
         for T in targets:
             _triad(ax, T, 1.4 * length, lw=1.5, ls="--")
@@ -120,6 +122,8 @@ def draw_arm(
     for k, setter in enumerate((ax.set_xlim, ax.set_ylim, ax.set_zlim)):
         setter(centre[k] - half, centre[k] + half)
     ax.set_box_aspect((1.0, 1.0, 1.0))
+    for axis in (ax.xaxis, ax.yaxis, ax.zaxis):
+        axis.set_major_locator(MaxNLocator(5))
     unit = robot.length_unit
     ax.set_xlabel(f"x ({unit})")
     ax.set_ylabel(f"y ({unit})")
