@@ -126,6 +126,8 @@ def test_missing_target_file_and_bad_json_text():
         (["ik", "--random", "1", "--nearest", "1,2"], "--nearest must be 7 finite numbers"),
         (["ik", "--random", "1", "--x0", "a,b"], "--x0 must be 7 comma-separated numbers"),
         (["ik", "--xyz", "1", "2", "3", "--quat", "0", "0", "0", "0"], "not all 0"),
+        (["ik", "--random", "1", "--global-stage", "nope"], "unknown algorithm 'nope'"),
+        (["ik", "--targets", "nope.csv"], "no target file at 'nope.csv'"),
     ],
 )
 def test_bad_input_exits_2_with_a_message(argv, message, capsys):
