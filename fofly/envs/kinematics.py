@@ -7,8 +7,9 @@ metres has its position error scaled to mm first).  ``T = FK(q)`` is the end pos
 (:meth:`fofly.robots.Robot.pose`, tested against pytorch-kinematics) and the search box is the
 robot's joint limits.  The env uses the robot's public kinematics (``pose``, ``pose_error``)
 and checks targets with :func:`fofly.robots.check_target`, as :func:`fofly.ik.solve` does;
-only the fitness runs the FK kernel behind ``pose`` in one fused pass (the same numbers, up
-to a third faster at batch 10,000 than building the 4x4 first).  Torch input runs the same
+only the fitness runs the FK kernel behind ``pose`` in one fused pass (the same bits; building
+the public 4x4 first costs 4-11 % more per call at the batches of 1-100 an FOA run makes,
+``benchmarks/bench_ik_env_fitness.py``).  Torch input runs the same
 computation in torch, on its device.
 
 Targets (``target`` make kwarg, or ``reset(options={"target": T})``):
@@ -254,7 +255,7 @@ class IKProblem(Problem):
 
     def _fitness(self, X: Any) -> Any:
         # eq. 24 in one fused pass of the FK kernel that Robot.pose runs (same factors, same
-        # numbers): the 4x4 of the public pose would cost up to a third more at batch 10,000
+        # bits): the public 4x4 costs 4-11 % more per call at batches of 1-100 (module doc)
         T = self._broadcast_target(tuple(X.shape[:-1]))
         Xd, back = self._on_device(X)
         F = self.robot._kernel.fitness(Xd, T, self._weights)
