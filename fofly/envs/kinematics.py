@@ -36,7 +36,8 @@ or the stack).
 
 ``render_mode="rgb_array"``: :meth:`IKProblem.render` draws the arm at the current candidate
 (the last ``step()`` action, else the best so far, else the box centre) and the target
-frame(s) with :func:`fofly.robots.drawing.draw_arm`, as an ``(H, W, 3)`` uint8 array
+frame(s) (the first :data:`RENDERED_TARGETS` of a stack) with
+:func:`fofly.robots.drawing.draw_arm`, as an ``(H, W, 3)`` uint8 array
 (matplotlib, the ``fofly[plot]`` extra).
 """
 
@@ -62,6 +63,8 @@ __all__ = [
     "target_generator",
 ]
 
+#: How many targets of a stack ``render()`` draws (the first ones).
+RENDERED_TARGETS = 16
 #: The spawn key that separates random-target streams from run streams (ASCII "target").
 TARGET_SPAWN_KEY = int.from_bytes(b"target", "big")
 
@@ -336,12 +339,13 @@ class IKProblem(Problem):
         from ..robots.drawing import draw_arm, figure_rgb
 
         q = self._last_action if self._last_action is not None else self._observation()
+        T = self._target if self._target.ndim == 2 else self._target[:RENDERED_TARGETS]
         if self._figure is None:
-            self._figure = draw_arm(self.robot, q, self._target, title=self.name)
+            self._figure = draw_arm(self.robot, q, T, title=self.name)
         else:
             ax = self._figure.axes[0]
             ax.cla()
-            draw_arm(self.robot, q, self._target, ax=ax, title=self.name)
+            draw_arm(self.robot, q, T, ax=ax, title=self.name)
         return figure_rgb(self._figure)
 
     def close(self) -> None:
