@@ -4,21 +4,41 @@ The fitness is eq. 24 of the HMFOA paper, ``f = f' + lambda f''``, with ``f'`` (
 norm of the 9 rotation entries of ``T* - T`` and ``f''`` (eq. 23) the L1 norm of its 3
 position entries **in millimetres** (``lambda = 1e-2`` per mm, the paper's setting; a robot in
 metres has its position error scaled to mm first).  ``T = FK(q)`` is the end pose
-(:meth:`fofly.robots.Robot.fk`, tested against pytorch-kinematics) and the search box is the
-robot's joint limits.
+(:meth:`fofly.robots.Robot.pose`, tested against pytorch-kinematics) and the search box is the
+robot's joint limits.  The env uses the robot's public kinematics (``pose``, ``pose_error``)
+and checks targets with :func:`fofly.robots.check_target`, as :func:`fofly.ik.solve` does;
+only the fitness runs the FK kernel behind ``pose`` in one fused pass (the same bits; building
+the public 4x4 first costs 4-11 % more per call at the batches of 1-100 an FOA run makes,
+``benchmarks/bench_ik_env_fitness.py``).  Torch input runs the same
+computation in torch, on its device.
 
 Targets (``target`` make kwarg, or ``reset(options={"target": T})``):
 
-* a 4x4 rigid transform (checked: finite, last row ``0 0 0 1``, rotation orthonormal with
-  determinant +1 within ``1e-6``; the paper's eq. 25 is printed to 10 decimals), or a stack
+* a 4x4 rigid transform (checked: real, finite, last row ``0 0 0 1``, rotation orthonormal
+  with determinant +1 within ``1e-6``; the paper's eq. 25 is printed to 10 decimals), or a stack
   ``(K, 4, 4)`` of them: then ``evaluate(X)`` takes ``X`` of shape ``(K, ..., dim)`` and
   ``X[k]`` is scored against target ``k`` (e.g. one independent run per target);
 * ``"random"``: a reachable pose, the FK of a joint vector drawn uniformly within the limits
   from the env's ``np_random`` (``num_targets`` of them, or one); in this mode every *seeded*
   ``reset(seed=s)`` draws a new target from ``s``, and ``reset()`` without a seed keeps it.
 
+Target streams never share a run's stream: a seed ``s`` seeds ``np_random`` from
+``SeedSequence(s, spawn_key=(TARGET_SPAWN_KEY,))``, while a run seeded ``s`` uses
+``SeedSequence(s)`` or its children ``spawn_key=(k,)`` (:mod:`fofly._seeding`), so
+``IK:seed=0`` and a run with ``seed=0`` draw unrelated numbers (before this rule the run's
+first candidate was the target's joint vector).  The two can only meet for ``k =
+TARGET_SPAWN_KEY`` (more than 10^14 runs) or a seed of 2^128 or more.
+
 :meth:`IKProblem.pose_errors` gives the position error (Euclidean, mm) and the orientation
-error (rotation angle of ``R*^T R``, rad) beside the fitness; ``step()`` puts them in ``info``.
+error (rotation angle of ``R*^T R``, rad) beside the fitness; ``step()`` puts them in ``info``,
+and the ``info`` of ``reset()`` and ``step()`` carries the target (``info["target"]``, the 4x4
+or the stack).
+
+``render_mode="rgb_array"``: :meth:`IKProblem.render` draws the arm at the current candidate
+(the last ``step()`` action, else the best so far, else the box centre) and the target
+frame(s) (the first :data:`RENDERED_TARGETS` of a stack) with
+:func:`fofly.robots.drawing.draw_arm`, as an ``(H, W, 3)`` uint8 array
+(matplotlib, the ``fofly[plot]`` extra).
 """
 
 from __future__ import annotations
@@ -30,46 +50,30 @@ import gymnasium as gym
 import numpy as np
 
 from ..paper import IK_LAMBDA, IK_TARGET
+from ..robots.targets import ORTHONORMAL_TOL, check_target
 from .base import Problem, is_torch
 
-__all__ = ["ORTHONORMAL_TOL", "IKProblem", "check_target", "make_ik", "make_yumi_ik"]
+__all__ = [
+    "ORTHONORMAL_TOL",
+    "TARGET_SPAWN_KEY",
+    "IKProblem",
+    "check_target",
+    "make_ik",
+    "make_yumi_ik",
+    "target_generator",
+]
 
-#: Tolerance on ``|R^T R - I|`` and ``|det R - 1|`` when a target is checked.
-ORTHONORMAL_TOL = 1e-6
+#: How many targets of a stack ``render()`` draws (the first ones).
+RENDERED_TARGETS = 16
+#: The spawn key that separates random-target streams from run streams (ASCII "target").
+TARGET_SPAWN_KEY = int.from_bytes(b"target", "big")
 
 
-def check_target(T: Any, *, tol: float = ORTHONORMAL_TOL) -> np.ndarray:
-    """``T`` as a float64 rigid transform of shape (4, 4) or (K, 4, 4), or ValueError."""
-    if is_torch(T):
-        T = T.detach().cpu().numpy()
-    try:
-        A = np.array(T, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"target must be a numeric 4x4 array, got {T!r}: {exc}") from None
-    if A.ndim not in (2, 3) or A.shape[-2:] != (4, 4) or (A.ndim == 3 and A.shape[0] == 0):
-        raise ValueError(f"target must have shape (4, 4) or (K, 4, 4), got {A.shape}")
-    S = A.reshape(-1, 4, 4)
-    for k, M in enumerate(S):
-        where = "target" if A.ndim == 2 else f"target[{k}]"
-        if not np.all(np.isfinite(M)):
-            raise ValueError(f"{where} must be finite, got {M.tolist()}")
-        if not np.allclose(M[3], [0.0, 0.0, 0.0, 1.0], rtol=0.0, atol=tol):
-            raise ValueError(
-                f"{where} is not a rigid transform: last row {M[3].tolist()} != [0, 0, 0, 1]"
-            )
-        R = M[:3, :3]
-        err = float(np.abs(R.T @ R - np.eye(3)).max())
-        if err > tol:
-            raise ValueError(
-                f"{where} is not a rigid transform: its rotation is not orthonormal "
-                f"(max |R^T R - I| = {err:.3g} > {tol:g})"
-            )
-        det = float(np.linalg.det(R))
-        if abs(det - 1.0) > tol:
-            raise ValueError(
-                f"{where} is not a rigid transform: det(R) = {det:.6g}, expected +1 (a reflection?)"
-            )
-    return A
+def target_generator(seed: int) -> np.random.Generator:
+    """The generator of the random targets of seed ``seed`` (see the module docstring)."""
+    return np.random.Generator(
+        np.random.PCG64(np.random.SeedSequence(seed, spawn_key=(TARGET_SPAWN_KEY,)))
+    )
 
 
 def _check_lam(lam: Any) -> float:
@@ -124,9 +128,12 @@ class IKProblem(Problem):
     device:
         ``None`` computes where the input lives (numpy on the CPU); ``"cuda"`` also sends
         numpy input to the GPU (results come back as numpy).
+    render_mode:
+        ``None`` or ``"rgb_array"`` (see the module doc).
     """
 
     kind: ClassVar[str] = "ik"
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(
         self,
@@ -138,8 +145,18 @@ class IKProblem(Problem):
         num_targets: int | None = None,
         device: Any = None,
         name: str | None = None,
+        render_mode: str | None = None,
     ) -> None:
         from ..robots import resolve
+
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self._figure: Any = None
+        self._last_action: np.ndarray | None = None
 
         self.robot = resolve(robot)
         self.lam = _check_lam(lam)
@@ -156,7 +173,7 @@ class IKProblem(Problem):
         w[:, 3] = self.lam * self.robot.mm_per_unit
         w.flags.writeable = False
         self._weights = w
-        gym.Env.reset(self, seed=seed)  # seeds np_random
+        self._seed_targets(seed)
         self.target_joints: np.ndarray | None = None
         if random:
             self._draw_target(self._num_random)
@@ -183,6 +200,11 @@ class IKProblem(Problem):
         # a drawn target is reached exactly at its joint vector; a given one may not be
         self.optimum = 0.0 if joints is not None else None
 
+    def _seed_targets(self, seed: int | None) -> None:
+        gym.Env.reset(self, seed=seed)  # checks the seed, records np_random_seed
+        if seed is not None:  # a stream of its own, never a run's (module docstring)
+            self._np_random = target_generator(seed)
+
     def _draw_target(self, count: int | None) -> None:
         q = self.robot.random_joints(self.np_random, () if count is None else count)
         self._set_target(self.robot.fk(q), joints=q)
@@ -206,7 +228,10 @@ class IKProblem(Problem):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Clear the counters; a seeded reset of a random-target env draws a new target."""
         given = bool(options) and "target" in options
-        obs, info = super().reset(seed=seed, options=options)
+        if seed is not None:
+            self._seed_targets(seed)
+        obs, info = super().reset(seed=None, options=options)
+        self._last_action = None
         if seed is not None and self.random_target and not given:
             self._draw_target(self._num_random)
         return obs, info
@@ -232,16 +257,17 @@ class IKProblem(Problem):
         return torch.as_tensor(X, device=self._device), True
 
     def fitness(self, X: Any) -> Any:
+        # eq. 24 in one fused pass (Robot.pose_l1: the factors Robot.pose runs, same bits)
         T = self._broadcast_target(tuple(X.shape[:-1]))
         Xd, back = self._on_device(X)
-        F = self.robot._kernel.fitness(Xd, T, self._weights)
+        F = self.robot.pose_l1(Xd, T, self._weights)
         return F.cpu().numpy() if back else F
 
     def _deltas(self, X: Any) -> Any:
         """``T* - T`` (top 3 rows) for validated ``X``, position in mm."""
         T = self._broadcast_target(tuple(X.shape[:-1]))
         Xd, back = self._on_device(X)
-        M = self.robot._kernel.pose34(Xd)
+        M = self.robot.pose(Xd)[..., :3, :]
         if is_torch(M):
             import torch
 
@@ -255,20 +281,28 @@ class IKProblem(Problem):
     def pose_errors(self, X: Any) -> tuple[Any, Any]:
         """(position error in mm, orientation error in rad) of each candidate in ``X``.
 
-        Position: ``|p* - p|`` (Euclidean).  Orientation: the angle of ``R*^T R``, computed
-        as ``2 asin(|R* - R|_F / sqrt(8))`` (accurate near 0).  Same library as ``X``; not
-        counted as evaluations.
+        :meth:`fofly.robots.Robot.pose_error` against the target(s), the position turned
+        into mm: ``|p* - p|`` (Euclidean) and the angle of ``R*^T R``.  Same library as
+        ``X``; not counted as evaluations.
         """
-        D = self._deltas(self._validate(X))
-        if is_torch(D):
-            import torch
-
-            pos = torch.linalg.vector_norm(D[..., 3], dim=-1)
-            s = torch.linalg.vector_norm(D[..., :3], dim=(-2, -1)) / math.sqrt(8.0)
-            return pos, 2.0 * torch.asin(torch.clamp(s, max=1.0))
-        pos = np.linalg.norm(D[..., 3], axis=-1)
-        s = np.sqrt(np.sum(D[..., :3] ** 2, axis=(-2, -1))) / math.sqrt(8.0)
-        return pos, 2.0 * np.arcsin(np.minimum(s, 1.0))
+        X = self._validate(X)
+        Xd, back = self._on_device(X)
+        if self._target.ndim == 2:
+            pos, ang = self.robot.pose_error(Xd, self._target)
+        else:  # row k against target k: move the target axis last to broadcast
+            self._broadcast_target(tuple(X.shape[:-1]))  # checks the shape
+            move = (
+                (lambda a: a.movedim(0, -2)) if is_torch(Xd) else (lambda a: np.moveaxis(a, 0, -2))
+            )
+            pos, ang = self.robot.pose_error(move(Xd), self._target)
+            back_axis = (
+                (lambda a: a.movedim(-1, 0)) if is_torch(pos) else (lambda a: np.moveaxis(a, -1, 0))
+            )
+            pos, ang = back_axis(pos), back_axis(ang)
+        pos = pos * self.robot.mm_per_unit
+        if back:
+            return pos.cpu().numpy(), ang.cpu().numpy()
+        return pos, ang
 
     def pose_error_entries(self, q: Any) -> Any:
         """Table 6 of the paper: the 12 entries of ``T* - T`` for each joint vector, shape
@@ -278,13 +312,44 @@ class IKProblem(Problem):
         return D.reshape(*D.shape[:-2], 12)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Evaluate one candidate; ``info`` adds ``position_error`` (mm) and
-        ``orientation_error`` (rad)."""
+        """Evaluate one candidate; ``info`` adds ``position_error`` (mm),
+        ``orientation_error`` (rad) and ``target``."""
         obs, reward, terminated, truncated, info = super().step(action)
-        pos, ang = self.pose_errors(np.asarray(action))
+        x = np.array(action, dtype=np.float64)
+        self._last_action = x
+        pos, ang = self.pose_errors(x)
         info["position_error"] = float(pos)
         info["orientation_error"] = float(ang)
         return obs, reward, terminated, truncated, info
+
+    def _info(self, fitness: float | None = None) -> dict[str, Any]:
+        info = super()._info(fitness)
+        info["target"] = self.target  # reset() and step() both say what is aimed at
+        return info
+
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """The arm at the current candidate and the target frame(s): ``(H, W, 3)`` uint8."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                f"{self.name}: render() without a render_mode; make the env with "
+                "render_mode='rgb_array'"
+            )
+            return None
+        from ..robots.drawing import draw_arm, figure_rgb
+
+        q = self._last_action if self._last_action is not None else self._observation()
+        T = self._target if self._target.ndim == 2 else self._target[:RENDERED_TARGETS]
+        if self._figure is None:
+            self._figure = draw_arm(self.robot, q, T, title=self.name)
+        else:
+            ax = self._figure.axes[0]
+            ax.cla()
+            draw_arm(self.robot, q, T, ax=ax, title=self.name)
+        return figure_rgb(self._figure)
+
+    def close(self) -> None:
+        self._figure = None
+        super().close()
 
 
 def make_yumi_ik(
@@ -294,6 +359,7 @@ def make_yumi_ik(
     seed: int | None = None,
     num_targets: int | None = None,
     device: Any = None,
+    render_mode: str | None = None,
 ) -> IKProblem:
     """``fofly/YuMiIK-v0``: the paper's problem, YuMi left arm and the eq. 25 target."""
     return IKProblem(
@@ -304,6 +370,7 @@ def make_yumi_ik(
         num_targets=num_targets,
         device=device,
         name="YuMiIK",
+        render_mode=render_mode,
     )
 
 
@@ -319,6 +386,7 @@ def make_ik(
     seed: int | None = None,
     num_targets: int | None = None,
     device: Any = None,
+    render_mode: str | None = None,
 ) -> IKProblem:
     """``fofly/IK-v0``: any registered robot (``robot=``) or a URDF (``urdf=``, ``end_link=``;
     ``length_unit`` of the URDF, default metres), a random target unless ``target=`` is given."""
@@ -331,4 +399,12 @@ def make_ik(
         robot = from_urdf(urdf, end_link, root_link=root_link, length_unit=unit)
     elif end_link is not None or root_link is not None or length_unit is not None:
         raise ValueError("end_link=, root_link= and length_unit= apply to urdf= only")
-    return IKProblem(robot, target, lam=lam, seed=seed, num_targets=num_targets, device=device)
+    return IKProblem(
+        robot,
+        target,
+        lam=lam,
+        seed=seed,
+        num_targets=num_targets,
+        device=device,
+        render_mode=render_mode,
+    )

@@ -209,7 +209,6 @@ def test_many_targets_one_per_leading_row():
         (np.diag([1.0, 2.0, 1.0, 1.0]), "not orthonormal"),
         (np.diag([1.0, 1.0, -1.0, 1.0]), r"det\(R\) = -1, expected \+1"),
         ("upside-down", "4x4 transform or 'random'"),
-        ([["a"] * 4] * 4, "numeric 4x4 array"),
     ],
 )
 def test_bad_targets_are_clear_errors(target, match):
@@ -218,6 +217,11 @@ def test_bad_targets_are_clear_errors(target, match):
     p = fofly.make("YuMiIK")
     with pytest.raises(ValueError, match=match):
         p.reset(options={"target": target})
+
+
+def test_a_non_numeric_target_is_a_type_error():
+    with pytest.raises(TypeError, match="numeric 4x4 array"):
+        fofly.make("IK", target=[["a"] * 4] * 4)
 
 
 def test_paper_target_passes_the_rigid_transform_check():
@@ -301,3 +305,107 @@ def test_ik_from_a_urdf_path(tmp_path, example_plugin):
     assert p.robot.joint_names == ("shoulder", "elbow") and p.robot.mm_per_unit == 1000.0
     assert float(p.evaluate(p.target_joints)) < 1e-12
     check_env(p, skip_render_check=True)
+
+
+# -- target streams vs run streams (issue 10 item 2) -----------------------------------------
+def _builtin_algorithms() -> list[str]:
+    return sorted(n for n, info in fofly.algorithms.available().items() if info.dist == "fofly")
+
+
+@pytest.mark.parametrize("name", _builtin_algorithms())
+def test_a_random_target_is_not_a_runs_first_candidate(name):
+    """Target seed = run seed, as ``IK:seed=0`` with run seed 0: iteration 0 hits nothing."""
+    for seed in (0, [0], 7, [7]):
+        s = seed if isinstance(seed, int) else seed[0]
+        p = fofly.make("IK", seed=s)
+        algo = fofly.algorithms.make(name, p, pop_size=12, max_iter=5, seed=seed)
+        while not algo.initialized:
+            X = algo.ask()
+            F = p.evaluate(X)
+            assert float(F.min()) > 1e-3, (name, seed)
+            d = np.abs(X.reshape(-1, 7) - p.target_joints).max(axis=-1)
+            assert float(d.min()) > 1e-6, (name, seed)
+            algo.tell(X, F)
+        assert not np.allclose(algo.best_x, p.target_joints)
+
+
+def test_the_old_shared_stream_was_a_first_candidate_hit():
+    """What the test above guards against: the target from ``default_rng(s)`` is HMFOA's."""
+    p = fofly.make("IK", seed=0)
+    old = p.robot.random_joints(np.random.default_rng(0))
+    algo = fofly.algorithms.make("hmfoa", p, pop_size=12, max_iter=5, seed=[0])
+    X = algo.ask().reshape(-1, 7)
+    assert float(np.abs(X - old).max(axis=-1).min()) < 1e-12  # the old target was asked
+    assert not np.allclose(p.target_joints, old)
+
+
+def test_target_stream_is_documented_and_reproducible():
+    from fofly.envs.kinematics import TARGET_SPAWN_KEY
+
+    ss = np.random.SeedSequence(3, spawn_key=(TARGET_SPAWN_KEY,))
+    q = robots.make("yumi-left").random_joints(np.random.default_rng(ss))
+    p = fofly.make("IK", seed=3)
+    np.testing.assert_array_equal(p.target_joints, q)
+    assert p.np_random_seed == 3
+    p.reset(seed=3)
+    np.testing.assert_array_equal(p.target_joints, q)
+
+
+def test_a_complex_target_is_refused():
+    T = np.eye(4, dtype=complex)
+    with pytest.raises(TypeError, match="target must be real, got a complex"):
+        fofly.make("IK", target=T)
+    with pytest.raises(TypeError, match="target must be real, got a complex"):
+        check_target(torch.eye(4, dtype=torch.complex128))
+    with pytest.raises(TypeError, match="target must be real"):
+        fofly.make("YuMiIK").reset(options={"target": T + 1e-3j})
+
+
+def test_env_checks_targets_with_the_shared_rule_and_uses_the_public_pose():
+    import fofly.robots.targets as targets
+
+    assert check_target is targets.check_target
+    p = fofly.make("IK", robot="kuka-iiwa14", num_targets=3, seed=4)  # in metres
+    Q = p.robot.random_joints(np.random.default_rng(5), (3, 2))
+    pos, ang = p.pose_errors(Q)
+    for k in range(3):
+        want_pos, want_ang = p.robot.pose_error(Q[k], p.target[k])
+        np.testing.assert_array_equal(pos[k], want_pos * 1000.0)
+        np.testing.assert_array_equal(ang[k], want_ang)
+    M = p.robot.pose(Q)
+    F = p.evaluate(Q)  # eq. 24 on the public pose, position in mm, lambda 1e-2
+    D = np.abs(p.target[:, None, :3, :] - M[..., :3, :])
+    want = D[..., :3].sum((-2, -1)) + 1e-2 * 1000.0 * D[..., 3].sum(-1)
+    np.testing.assert_allclose(F, want, rtol=1e-13, atol=0)
+    Ft = p.evaluate(torch.from_numpy(Q))
+    assert isinstance(Ft, torch.Tensor)
+    np.testing.assert_array_equal(Ft.numpy(), F)
+
+
+# -- rendering and info ----------------------------------------------------------------------
+def test_the_ik_env_renders_the_arm_at_the_current_candidate():
+    env = gym.make("fofly/IK-v0", robot="franka-panda", seed=1, render_mode="rgb_array")
+    assert "rgb_array" in env.metadata["render_modes"]
+    _, info = env.reset(seed=1)
+    np.testing.assert_array_equal(info["target"], env.unwrapped.target)
+    first = env.render()
+    assert first.dtype == np.uint8 and first.ndim == 3 and first.shape[2] == 3
+    q = env.unwrapped.target_joints
+    *_, info = env.step(q)
+    np.testing.assert_array_equal(info["target"], env.unwrapped.target)
+    at_target = env.render()
+    assert at_target.shape == first.shape and not np.array_equal(first, at_target)
+    env.step(env.unwrapped.lower * 0.5 + q * 0.5)
+    assert not np.array_equal(env.render(), at_target)
+    env.step(q)
+    np.testing.assert_array_equal(env.render(), at_target)  # same candidate, same pixels
+    check_env(env.unwrapped)  # with the render check
+
+
+def test_render_without_a_mode_and_a_bad_mode():
+    p = fofly.make("YuMiIK")
+    assert p.render_mode is None
+    with pytest.warns(UserWarning, match="render_mode='rgb_array'"):
+        assert p.render() is None
+    with pytest.raises(ValueError, match="render_mode must be None or one of"):
+        fofly.make("IK", render_mode="human")
