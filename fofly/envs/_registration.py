@@ -61,10 +61,14 @@ def problem_ids() -> dict[str, str]:
         ids[f"{NAMESPACE}/Shifted{name}-v0"] = f"fofly.envs.functions:Shifted{name}"
     ids[f"{NAMESPACE}/YuMiIK-v0"] = "fofly.envs.kinematics:make_yumi_ik"
     ids[f"{NAMESPACE}/IK-v0"] = "fofly.envs.kinematics:make_ik"
+    ids[f"{NAMESPACE}/BBOB-v0"] = "fofly.envs.bbob:BBOBProblem"
     return ids
 
 
 def register_all() -> None:
+    from . import bbob
+
+    bbob.register()  # registers itself Gymnasium's way (entry_point string + kwargs)
     for env_id, target in problem_ids().items():
         if env_id in gym.registry:
             continue
