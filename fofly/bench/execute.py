@@ -26,6 +26,7 @@ from typing import Any
 
 import numpy as np
 
+from .._optional import require
 from .grid import Cell, Grid, GridError, check_grid
 from .progress import Progress
 from .results import ResultsFile, RunRecord
@@ -166,6 +167,7 @@ def _iter_process(
 def _iter_dask(
     cells: list[Cell], classes: dict[str, Any], scheduler: str
 ) -> Iterator[list[RunRecord]]:
+    require("distributed", "dask", "running a bench on a Dask scheduler")
     from distributed import Client
     from distributed import as_completed as dask_completed
 

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .._optional import require
 from .stats import Stats
 
 __all__ = ["DEFAULT_FLOOR", "plot_convergence"]
@@ -47,6 +48,7 @@ def plot_convergence(
         raise ValueError("nothing to plot: no panels")
     if not (isinstance(floor, float | int) and floor > 0 and math.isfinite(floor)):
         raise ValueError(f"floor must be a positive finite number, got {floor!r}")
+    require("matplotlib", "plot", "figures")
     import matplotlib
 
     matplotlib.use("Agg", force=True)
