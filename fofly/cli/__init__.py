@@ -5,6 +5,8 @@
 * ``fofly report``: tables (Markdown + CSV) and convergence figures from results files;
 * ``fofly demo``: the paper's headline IK experiment, HMFOA vs scipy's DE, in a minute.
 
+``fofly --version`` prints the version; a bare ``fofly`` prints this help (exit 0).
+
 Exit status: 0 on success, 2 for bad input (unknown names, bad numbers, a foreign or
 corrupt results file), 1 when a run fails, 130 when interrupted.
 """
@@ -25,10 +27,13 @@ SUBCOMMANDS = (listing, bench, report, demo)
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from fofly import __version__
+
     parser = argparse.ArgumentParser(
         prog="fofly", description="Fruit-fly optimisation: problems, optimisers, benchmarks."
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("-V", "--version", action="version", version=f"fofly {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in SUBCOMMANDS:
         module.add_parser(sub)
     return parser
@@ -37,6 +42,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.command is None:  # a bare ``fofly``: the help, as git and pip do
+        parser.print_help()
+        return 0
     from fofly.bench import GridError, ResultsError
     from fofly.errors import FoflyError
 

@@ -1,8 +1,50 @@
-"""``fofly list``: the registered problems, algorithms and robots."""
+"""``fofly list``: the registered problems, algorithms and robots.
+
+Each algorithm is shown with its class metadata: its display name, its one-line
+description and the paper it implements (``display_name``, ``description``, ``paper``;
+a class without them falls back on its registry name and the first line of its
+docstring).  Listing imports each algorithm's module, never an optional library: an
+algorithm whose extra is missing is still listed, and says so when it is built.
+"""
 
 from __future__ import annotations
 
 import argparse
+from typing import Any
+
+
+def _first_line(text: str | None) -> str:
+    for line in (text or "").strip().splitlines():
+        if line.strip():
+            return line.strip()
+    return ""
+
+
+def metadata(cls: type, name: str) -> tuple[str, str, str]:
+    """``(display name, description, paper)`` of an algorithm class, with fallbacks."""
+    display = getattr(cls, "display_name", None) or name
+    description = getattr(cls, "description", None) or _first_line(cls.__doc__)
+    paper = getattr(cls, "paper", None) or ""
+    return str(display), str(description), str(paper)
+
+
+def _algorithm_lines(reg: Any, name: str, info: Any) -> list[str]:
+    status = "" if info.status in ("available", "loaded") else f"  [{info.status}]"
+    head = f"  {name:<14} "
+    pad = " " * len(head)
+    if status:
+        return [f"{head}{info.dist}{status}", *([f"{pad}{info.error}"] if info.error else [])]
+    try:
+        cls = reg.load(name)
+    except Exception as exc:  # a broken plugin is listed, never breaks the listing
+        return [f"{head}{info.dist}  [broken]", f"{pad}{exc}"]
+    display, description, paper = metadata(cls, name)
+    lines = [f"{head}{display}: {description}" if description else f"{head}{display}"]
+    if paper:
+        lines.append(f"{pad}paper: {paper}")
+    if info.dist != "fofly":
+        lines.append(f"{pad}from: {info.dist}")
+    return lines
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -11,11 +53,15 @@ def _cmd_list(args: argparse.Namespace) -> int:
     print("problems (gymnasium ids):")
     for env_id in fofly.envs.problem_ids():
         print(f"  {env_id}")
-    for title, reg in (("algorithms", fofly.algorithms.REGISTRY), ("robots", _robots())):
-        if reg is None:
-            continue
-        print(f"{title} (entry-point group {reg.group}):")
-        for name, info in reg.available().items():
+    reg = fofly.algorithms.REGISTRY
+    print(f"algorithms (entry-point group {reg.group}):")
+    for name, info in reg.available().items():
+        for line in _algorithm_lines(reg, name, info):
+            print(line)
+    robots = _robots()
+    if robots is not None:
+        print(f"robots (entry-point group {robots.group}):")
+        for name, info in robots.available().items():
             status = "" if info.status in ("available", "loaded") else f"  [{info.status}]"
             print(f"  {name:<14} {info.dist}{status}")
             if info.error and info.status != "available":
@@ -32,5 +78,8 @@ def _robots():
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("list", help="show the registered problems, algorithms and robots")
+    p = sub.add_parser(
+        "list",
+        help="show the registered problems, algorithms (name, description, paper) and robots",
+    )
     p.set_defaults(func=_cmd_list)
