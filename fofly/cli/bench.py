@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
+from . import suite
 from .args import UsageError, nonneg_int, positive_int, threshold
 from .report import report
 
@@ -35,6 +36,8 @@ def _default_results(args: argparse.Namespace) -> str:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from fofly import bench
 
+    if args.suite:  # a COCO experiment (fofly/cli/suite.py)
+        return suite.run(args)
     grid = _grid(args)
     path = args.results or _default_results(args)
     if args.scheduler is not None:
@@ -114,4 +117,5 @@ def add_parser(sub) -> None:
     p.add_argument("--report", metavar="DIR", help="write the report of the results file to DIR")
     p.add_argument("--sr-threshold", type=threshold, default=1e-9, help="SR accuracy for --report")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress output")
+    suite.add_arguments(p)
     p.set_defaults(func=_cmd_bench)

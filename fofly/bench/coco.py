@@ -1,0 +1,197 @@
+"""A COCO experiment: registered algorithms on the ``bbob`` suite, logged by COCO's observer.
+
+>>> from fofly.bench import coco
+>>> coco.run_suite(["hmfoa", "cma-es"], "exdata", functions=[1, 8], dims=[2, 5],
+...                budget_multiplier=100)                          # doctest: +SKIP
+[PosixPath('exdata/HMFOA'), PosixPath('exdata/CMA-ES')]
+
+Then ``python -m cocopp exdata/HMFOA exdata/CMA-ES`` draws COCO's ECDF figures and tables
+(``fofly bench --suite bbob`` does the same from the shell).  COCO's conventions:
+
+* the budget of a problem is ``budget_multiplier * dim`` evaluations;
+* every problem (function, dimension, instance) is one run of the algorithm, with its own
+  seed: ``SeedSequence(seed, spawn_key=(function, dim, instance))``, so a problem's numbers
+  do not depend on which others ran;
+* the algorithm is built with its population (``pop_size``, or the class's default) and
+  ``max_iter = ceil(budget / pop_size) - 1`` iterations (the FOA family's budget is
+  ``pop_size (max_iter + 1)``), and the ask/tell loop stops as soon as the budget is spent
+  (the last ask is evaluated whole: a run may overshoot the budget by less than one ask,
+  which COCO records as such) or the algorithm stops;
+* each algorithm writes one COCO data folder ``<output>/<name>``, named after the
+  algorithm's display name and hyper-parameters; if that folder exists, COCO's observer
+  picks a fresh one (``<name>-001``, ...) and the returned paths say which.
+
+cocoex's C logger allows one observed problem at a time, so problems run one after the
+other in this process.  COCO's own log lines are silenced (``cocoex.log_level``, restored
+afterwards).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .._optional import require
+from ..envs.bbob import SUITE_DIMENSIONS, BBOBProblem, check_function
+from ..errors import ArgumentValueError, check_int, check_real
+from .grid import AlgorithmSpec, algorithm_spec
+
+__all__ = ["SUITE", "problem_seed", "run_suite", "solve"]
+
+#: the COCO suite fofly runs
+SUITE = "bbob"
+
+
+def problem_seed(seed: int, function: int, dim: int, instance: int) -> np.random.SeedSequence:
+    """The seed of one problem's run: independent of the other problems of the experiment."""
+    return np.random.SeedSequence(seed, spawn_key=(function, dim, instance))
+
+
+def _label(spec: AlgorithmSpec, cls: type) -> str:
+    name = getattr(cls, "display_name", "") or spec.name
+    if spec.hyper:
+        name += "[" + ",".join(f"{k}={v}" for k, v in sorted(spec.hyper.items())) + "]"
+    return name
+
+
+def _folder_name(label: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.+=,\[\]-]+", "-", label).strip("-") or "algorithm"
+
+
+def _option(value: str) -> str:
+    """A value for a COCO option string (quoted; COCO options split on spaces)."""
+    return '"' + value.replace('"', "'") + '"'
+
+
+def solve(
+    spec: AlgorithmSpec | str,
+    problem: Any,
+    budget: int,
+    *,
+    seed: Any = 0,
+    pop_size: int | None = None,
+) -> int:
+    """Run ``spec`` on ``problem`` until ``budget`` evaluations are spent or it stops; the
+    evaluations made.  ``max_iter`` is set from the budget (see the module docstring)."""
+    from .. import algorithms
+
+    spec = algorithm_spec(spec)
+    budget = check_int("budget", budget, minimum=1)
+    cls = algorithms.get(spec.name)
+    if pop_size is None:  # the population the algorithm picks for this problem
+        probe = cls(problem, max_iter=1, seed=0, **spec.hyper)
+        pop_size = probe.pop_size
+        probe.close()
+    max_iter = max(1, math.ceil(budget / pop_size) - 1)
+    algo = cls(problem, pop_size=pop_size, max_iter=max_iter, seed=seed, **spec.hyper)
+    start = problem.nfev
+    try:
+        while not algo.stop and problem.nfev - start < budget:
+            X = algo.ask()
+            algo.tell(X, problem.evaluate(X))
+    finally:
+        algo.close()
+    return problem.nfev - start
+
+
+def _choices(name: str, values: Sequence[int] | None, check: Any) -> list[int] | None:
+    if values is None:
+        return None
+    out = [check(v) for v in values]
+    if not out:
+        raise ArgumentValueError(f"{name} must name at least one value")
+    return list(dict.fromkeys(out))
+
+
+def _dimension(d: Any) -> int:
+    d = check_int("dims", d)
+    if d not in SUITE_DIMENSIONS:
+        raise ArgumentValueError(f"dims must be among COCO's {SUITE_DIMENSIONS}, got {d}")
+    return d
+
+
+def run_suite(
+    algorithms: Sequence[AlgorithmSpec | str],
+    output: str | os.PathLike[str],
+    *,
+    functions: Sequence[int] | None = None,
+    instances: Sequence[int] | None = None,
+    dims: Sequence[int] | None = None,
+    budget_multiplier: float = 100.0,
+    seed: int = 0,
+    pop_size: int | None = None,
+    quiet: bool = False,
+) -> list[Path]:
+    """Run every algorithm on the selected ``bbob`` problems; one COCO folder per algorithm.
+
+    ``functions`` (1 .. 24), ``instances`` (>= 1) and ``dims`` (among 2, 3, 5, 10, 20, 40)
+    default to the whole suite (COCO's current instances).  Returns the data folders, in
+    the order of ``algorithms``: ``python -m cocopp <folders>`` post-processes them.
+    """
+    cocoex = require("cocoex", "coco", "the BBOB suite")
+    specs = [algorithm_spec(a) for a in algorithms]
+    if not specs:
+        raise ArgumentValueError("algorithms must name at least one algorithm")
+    fs = _choices("functions", functions, check_function)
+    ins = _choices("instances", instances, lambda i: check_int("instances", i, minimum=1))
+    ds = _choices("dims", dims, _dimension)
+    mult = check_real("budget_multiplier", budget_multiplier, positive=True)
+    seed = check_int("seed", seed, minimum=0)
+    if pop_size is not None:
+        pop_size = check_int("pop_size", pop_size, minimum=1)
+    options = " ".join(
+        f"{k}: {','.join(map(str, v))}"
+        for k, v in (("function_indices", fs), ("dimensions", ds))
+        if v is not None
+    )
+    suite_instances = "" if ins is None else "instances: " + ",".join(map(str, ins))
+
+    from .. import algorithms as registry
+
+    out = Path(output)
+    out.mkdir(parents=True, exist_ok=True)
+    exdata = Path("exdata")
+    made_exdata = not exdata.exists()  # COCO writes under ./exdata; undone below if empty
+    folders: list[Path] = []
+    previous = cocoex.log_level("warning")
+    try:
+        for spec in specs:
+            cls = registry.get(spec.name)
+            label = _label(spec, cls)
+            rel = os.path.relpath(out.resolve() / _folder_name(label), exdata.resolve())
+            info = getattr(cls, "description", "") or spec.name
+            observer = cocoex.Observer(
+                SUITE,
+                f"result_folder: {_option(rel)} algorithm_name: {_option(label)} "
+                f"algorithm_info: {_option(info)}",
+            )
+            suite = cocoex.Suite(SUITE, suite_instances, options)
+            bar = _bar(len(suite), label, quiet)
+            for coco_problem in suite:
+                coco_problem.observe_with(observer)
+                problem = BBOBProblem.observed(coco_problem)
+                s = problem_seed(seed, problem.function, problem.dim, problem.instance)
+                budget = max(1, math.floor(mult * problem.dim))
+                solve(spec, problem, budget, seed=s, pop_size=pop_size)
+                coco_problem.free()
+                bar.update()
+            bar.close()
+            folders.append(Path(os.path.normpath(observer.result_folder)).resolve())
+    finally:
+        cocoex.log_level(previous)
+        if made_exdata and exdata.is_dir() and not any(exdata.iterdir()):
+            exdata.rmdir()
+    return folders
+
+
+def _bar(total: int, label: str, quiet: bool) -> Any:
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=f"bbob {label}", unit="problem", disable=quiet, file=sys.stderr)

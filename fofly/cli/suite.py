@@ -1,0 +1,68 @@
+"""``fofly bench --suite bbob``: a COCO experiment whose output folders ``cocopp`` reads."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from .args import UsageError, positive_int
+
+
+def _positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = float("nan")
+    if not v > 0 or v == float("inf"):
+        raise argparse.ArgumentTypeError(f"expected a positive number such as 10, got {text!r}")
+    return v
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """The ``--suite`` options of ``fofly bench``."""
+    g = p.add_argument_group(
+        "COCO suite (--suite bbob; needs pip install 'fofly[coco]')",
+        "Run the --algorithms on COCO's bbob problems with COCO's observer: -o names the "
+        "output folder (default exdata), one COCO data folder per algorithm in it, for "
+        "python -m cocopp. --runs and --max-iter do not apply: every problem instance is a "
+        "run, its budget --budget-multiplier x dim evaluations.",
+    )
+    g.add_argument("--suite", choices=("bbob",), help="run a COCO suite instead of a grid")
+    g.add_argument("--functions", nargs="+", type=positive_int, metavar="F", help="1 .. 24 (all)")
+    g.add_argument("--instances", nargs="+", type=positive_int, metavar="I", help="(COCO's)")
+    g.add_argument(
+        "--dims", nargs="+", type=positive_int, metavar="D", help="of 2 3 5 10 20 40 (all)"
+    )
+    g.add_argument(
+        "--budget-multiplier",
+        type=_positive_float,
+        default=100.0,
+        help="evaluations per problem = this x dim (100)",
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run ``fofly bench --suite``; print the COCO folders and the cocopp command."""
+    from fofly.bench import coco
+
+    if args.preset or args.problems:
+        raise UsageError("--suite runs the suite's problems: give no --preset or --problems")
+    if not args.algorithms:
+        raise UsageError("give --algorithms for --suite (e.g. --algorithms hmfoa cma-es)")
+    folders = coco.run_suite(
+        args.algorithms,
+        args.results or "exdata",
+        functions=args.functions,
+        instances=args.instances,
+        dims=args.dims,
+        budget_multiplier=args.budget_multiplier,
+        seed=args.seed,
+        pop_size=args.pop_size,
+        quiet=args.quiet,
+    )
+    for folder in folders:
+        print(folder)
+    if not args.quiet:
+        listed = " ".join(f'"{f}"' if " " in str(f) else str(f) for f in folders)
+        print(f"post-process with: python -m cocopp {listed}", file=sys.stderr)
+    return 0
