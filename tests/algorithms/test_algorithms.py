@@ -127,7 +127,7 @@ def test_defaults_are_the_documented_ones(name):
     algo = cls(fofly.make("Sphere", dim=3), max_iter=2)
     assert algo.pop_size == 60  # the paper's benchmark setting
     assert algo.max_iter == 2
-    assert algo.params == {**cls.defaults, **algo.params}
+    assert algo.params == cls.defaults  # the defaults, normalised by check_params unchanged
     assert set(algo.params) == set(cls.defaults)
     algo.close()
 
@@ -148,12 +148,17 @@ def test_spec_defaults():
     assert (ae["p"], ae["omega0"], ae["n"], ae["elite"]) == (0.005, 1.0, 10.0, 0.8)
     assert get("ifoa").defaults["omega"] == 0.3 and get("ifoa").defaults["local"] == 0.5
     assert get("ifoa").defaults["h"] == 1.0 and get("sfoa").defaults["h"] == 1.0
-    assert get("hmfoa").defaults == {"bound": "rule21", "update": "realtime", "rand3": "vector"}
+    assert get("hmfoa").defaults == {
+        "bound": "rule21",
+        "update": "realtime",
+        "rand3": "scalar",  # the paper's reading (docs/spec.md §7)
+        "rand5": "scalar",
+    }
     de = get("scipy-de").defaults
     assert (de["tol"], de["atol"], de["polish"], de["strategy"]) == (0.0, 0.0, False, "best1bin")
 
 
-# -- bad input ---------------------------------------------------------------------------
+# -- bad input ------------------------------------------------------------------------------
 BAD_VALUES = [
     ("foa", "bound", "reflect", r"bound must be one of \('clip', 'rule21'\), got 'reflect'"),
     ("foa", "step", "both", r"step must be one of \('per-dimension', 'shared'\), got 'both'"),
@@ -166,7 +171,8 @@ BAD_VALUES = [
     ("ifoa", "local", 2.0, r"local must be a fraction in \[0, 1\], got 2.0"),
     ("ifoa", "omega", 0, "omega must be a positive finite number, got 0"),
     ("hmfoa", "update", "batch", r"update must be one of \('realtime', 'generation'\)"),
-    ("hmfoa", "rand3", "matrix", r"rand3 must be one of \('vector', 'scalar'\), got 'matrix'"),
+    ("hmfoa", "rand3", "matrix", r"rand3 must be one of \('scalar', 'vector'\), got 'matrix'"),
+    ("hmfoa", "rand5", "matrix", r"rand5 must be one of \('scalar', 'vector'\), got 'matrix'"),
     ("scipy-de", "strategy", "best3bin", "strategy must be one of .*got 'best3bin'"),
     ("scipy-de", "mutation", (1.0, 0.5), r"mutation must satisfy 0 <= min <= max < 2"),
     ("scipy-de", "recombination", 1.5, r"recombination must be in \[0, 1\], got 1.5"),
@@ -209,8 +215,22 @@ def test_tell_errors_are_specific():
     moved[1, 0, 2] += 1e-9
     with pytest.raises(ValueError, match="X differs from the candidates returned by the last ask"):
         algo.tell(moved, F)
+    with pytest.raises(ValueError, match=r"F must be real numbers .*complex"):
+        algo.tell(X, F + 1e-3j)  # 0.1 dropped the imaginary part
+    with pytest.raises(ValueError, match=r"F must be real numbers .*dtype <U"):
+        algo.tell(X, F.astype(str))  # 0.1 parsed the strings as numbers
     algo.tell(X, F)  # still accepted after the refused tells
     assert algo.nfev.tolist() == [4, 4]
+
+
+@pytest.mark.parametrize("name", BUILTINS)
+def test_a_box_whose_width_overflows_is_refused(name):
+    """0.1: bounds = +-1e308 made every algorithm ask non-finite points."""
+    with pytest.raises(ValueError, match="upper - lower overflows float64 in dimension 0"):
+        fofly.algorithms.make(name, bounds=([-1e308, 0.0], [1e308, 1.0]), pop_size=6)
+    algo = fofly.algorithms.make(name, bounds=([-1e307, 0.0], [1e307, 1.0]), pop_size=6)
+    assert np.isfinite(algo.ask()).all()  # a wide box that does not overflow still works
+    algo.close()
 
 
 def test_ask_after_the_run_is_complete():
