@@ -118,7 +118,7 @@ class BBOBProblem(Problem):
         problem._coco, problem._batched = coco_problem, False
         return problem
 
-    def _fitness(self, X: Any) -> Any:
+    def fitness(self, X: Any) -> Any:
         if is_torch(X):
             import torch
 
