@@ -19,7 +19,7 @@ Then ``python -m cocopp exdata/HMFOA exdata/CMA-ES`` draws COCO's ECDF figures a
   which COCO records as such) or the algorithm stops;
 * each algorithm writes one COCO data folder ``<output>/<name>``, named after the
   algorithm's display name and hyper-parameters; if that folder exists, COCO's observer
-  picks a fresh one (``<name>-001``, ...) and the returned paths say which.
+  picks a fresh one (``<name>-0001``, ...) and the returned paths say which.
 
 cocoex's C logger allows one observed problem at a time, so problems run one after the
 other in this process.  COCO's own log lines are silenced (``cocoex.log_level``, restored

@@ -1,0 +1,104 @@
+"""``fofly bench --suite bbob``: COCO's observer writes data that ``python -m cocopp`` reads."""
+
+from __future__ import annotations
+
+import os
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from fofly.bench import coco
+from fofly.cli import main
+
+ARGS = ["--functions", "1", "8", "15", "--instances", "1", "2", "--dims", "2", "5"]
+ARGS += ["--budget-multiplier", "12", "-q"]
+
+
+def _evaluations(folder: Path) -> dict[tuple[int, int, int], int]:
+    """(function, dim, instance) -> evaluations, read from COCO's .info files."""
+    out = {}
+    for info in folder.glob("*.info"):
+        text = info.read_text()
+        for f, d, runs in re.findall(r"funcId = (\d+), DIM = (\d+),.*?\n.*?\n[^,]+, (.*)", text):
+            for item in runs.split(", "):
+                instance, rest = item.split(":")
+                out[int(f), int(d), int(instance)] = int(rest.split("|")[0])
+    return out
+
+
+@pytest.fixture(scope="module")
+def run(tmp_path_factory):
+    out = tmp_path_factory.mktemp("coco") / "exdata"
+    assert main(["bench", "--suite", "bbob", "-a", "cma-es", "foa", *ARGS, "-o", str(out)]) == 0
+    return out
+
+
+def test_one_coco_folder_per_algorithm_with_every_problem(run, capsys):
+    assert sorted(p.name for p in run.iterdir()) == ["CMA-ES", "FOA"]
+    for name, pop in (("CMA-ES", {2: 6, 5: 8}), ("FOA", {2: 60, 5: 60})):
+        evals = _evaluations(run / name)
+        assert sorted(evals) == [(f, d, i) for f in (1, 8, 15) for d in (2, 5) for i in (1, 2)]
+        for (_, d, _), n in evals.items():
+            budget = 12 * d  # the run stops at the first ask that reaches the budget
+            assert budget <= n < budget + pop[d] or (n == pop[d] > budget)
+        assert (run / name / "data_f8" / "bbobexp_f8_DIM5.dat").is_file()
+    assert not Path("exdata").exists()  # nothing left in the working directory
+
+
+@pytest.mark.slow
+def test_cocopp_post_processes_the_data(run, tmp_path):
+    # cocopp's quickest settings: few bootstrap samples, no SVG, no per-function ECDFs
+    fast = ["--in-a-hurry=1000", "--no-svg", "--no-rld-single-fcts"]
+    folders = [str(run / "CMA-ES"), str(run / "FOA")]
+    proc = subprocess.run(
+        [sys.executable, "-m", "cocopp", *fast, "-o", str(tmp_path / "pp"), *folders],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+        timeout=600,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
+    assert "ALL done" in proc.stdout
+    (folder,) = (p.parent for p in (tmp_path / "pp").glob("*/index.html"))
+    for dim in ("02D", "05D"):  # COCO's ECDF figure over all functions, per dimension
+        assert (folder / f"pprldmany_{dim}_noiselessall.pdf").stat().st_size > 0
+    assert "CMA-ES" in (folder / "ppfigs.html").read_text()
+
+
+def test_a_rerun_gives_the_same_numbers_in_a_fresh_folder(run, tmp_path):
+    folders = coco.run_suite(
+        ["cma-es"],
+        run,
+        functions=[8],
+        instances=[1, 2],
+        dims=[2],
+        budget_multiplier=12,
+        quiet=True,
+    )
+    assert folders == [(run / "CMA-ES-0001").resolve()]
+    first = (run / "CMA-ES" / "data_f8" / "bbobexp_f8_DIM2.tdat").read_text()
+    again = (folders[0] / "data_f8" / "bbobexp_f8_DIM2.tdat").read_text()
+    body = [ln for ln in first.splitlines() if not ln.startswith("%")]
+    assert body and body == [ln for ln in again.splitlines() if not ln.startswith("%")]
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["-a", "foa", "-p", "Sphere"], "--suite runs the suite's problems"),
+        ([], "give --algorithms for --suite"),
+        (["-a", "foa", "--functions", "25"], "function must be a BBOB function 1 .. 24"),
+        (["-a", "foa", "--dims", "7"], "dims must be among COCO's (2, 3, 5, 10, 20, 40)"),
+        (["-a", "foa", "--budget-multiplier", "0"], "expected a positive number"),
+        (["-a", "nope"], "unknown algorithm 'nope'"),
+    ],
+)
+def test_bad_suite_input_exits_2(argv, message, capsys, tmp_path):
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "--suite", "bbob", *argv, "-o", str(tmp_path / "x"), "-q"])
+    assert exc.value.code == 2
+    assert message in capsys.readouterr().err
