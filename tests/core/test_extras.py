@@ -1,0 +1,117 @@
+"""Install weight: the core works alone; each missing extra is a clear error naming the pip
+command (tested with the import blocked)."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import textwrap
+import tomllib
+from pathlib import Path
+
+import pytest
+
+import fofly
+from fofly.cli import main
+from fofly.errors import MissingDependencyError
+from fofly.testing import CheckProblem
+
+ROOT = Path(__file__).resolve().parents[2]
+EXTRA_MODULES = ("matplotlib", "dask", "distributed", "cma", "nevergrad", "cocoex", "cocopp")
+
+
+def _blocked(monkeypatch, *modules):
+    for m in modules:
+        monkeypatch.setitem(sys.modules, m, None)  # `import m` now raises ImportError
+
+
+def _pip(extra):
+    return f"install it with: pip install 'fofly[{extra}]'"
+
+
+def test_the_extras_are_declared_and_the_core_lacks_them():
+    project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
+    core = " ".join(project["dependencies"])
+    for heavy in ("matplotlib", "dask", "cma", "nevergrad", "coco"):
+        assert heavy not in core
+    extras = project["optional-dependencies"]
+    assert extras["all"] == ["fofly[dask,plot,baselines,coco]"]
+    assert any(r.startswith("dask[distributed]") for r in extras["dask"])
+    assert any(r.startswith("matplotlib") for r in extras["plot"])
+    assert {r.split(">")[0] for r in extras["baselines"]} == {"cma", "nevergrad"}
+    assert {"coco-experiment", "cocopp", "six"} <= {r.split(">")[0] for r in extras["coco"]}
+
+
+def test_missing_baselines(monkeypatch):
+    _blocked(monkeypatch, "cma", "nevergrad")
+    for name, module in (("cma-es", "cma"), ("nevergrad", "nevergrad")):
+        with pytest.raises(MissingDependencyError) as exc:
+            fofly.algorithms.make(name, CheckProblem())
+        assert str(exc.value).startswith(f"{module} is needed for the {name} algorithm")
+        assert _pip("baselines") in str(exc.value)
+
+
+def test_missing_coco(monkeypatch, tmp_path, capsys):
+    _blocked(monkeypatch, "cocoex")
+    from fofly.envs.bbob import BBOBProblem
+
+    with pytest.raises(MissingDependencyError, match=r"cocoex is needed for the BBOB problems"):
+        BBOBProblem(1, 1, 2)
+    with pytest.raises(MissingDependencyError, match=r"pip install 'fofly\[coco\]'"):
+        fofly.make("BBOB", function=3)
+    with pytest.raises(SystemExit) as exc:
+        main(["bench", "--suite", "bbob", "-a", "foa", "-o", str(tmp_path), "-q"])
+    assert exc.value.code == 2
+    assert _pip("coco") in capsys.readouterr().err
+
+
+def test_missing_dask(monkeypatch, toy, tmp_path, capsys):
+    _blocked(monkeypatch, "distributed", "dask")
+    argv = ["bench", "-a", "toy", "-p", "Sphere:dim=3", "--runs", "1", "--max-iter", "2", "-q"]
+    with pytest.raises(SystemExit) as exc:
+        main([*argv, "-o", str(tmp_path / "r.jsonl"), "--scheduler", "tcp://127.0.0.1:9"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert "distributed is needed for running a bench on a Dask scheduler" in err
+    assert _pip("dask") in err
+
+
+def test_missing_matplotlib(monkeypatch, tmp_path):
+    from fofly.bench.plots import plot_convergence
+
+    _blocked(monkeypatch, "matplotlib", "matplotlib.pyplot")
+    with pytest.raises(MissingDependencyError) as exc:
+        plot_convergence([("f1", [])], tmp_path / "fig.png")
+    assert (
+        str(exc.value) == f"matplotlib is needed for figures but is not installed; {_pip('plot')}"
+    )
+
+
+def test_the_core_works_with_every_extra_blocked(tmp_path):
+    script = textwrap.dedent(
+        f"""
+        import importlib.abc, sys
+        BLOCKED = {EXTRA_MODULES!r}
+        class Refuse(importlib.abc.MetaPathFinder):
+            def find_spec(self, name, path=None, target=None):
+                if name.split(".")[0] in BLOCKED:
+                    raise ModuleNotFoundError(f"blocked: {{name}}")
+        sys.meta_path.insert(0, Refuse())
+        import fofly
+        from fofly.cli import main
+        res = fofly.minimize("Sphere", "hmfoa", max_iter=3, seed=0, dim=3)
+        assert res.nit == 3
+        assert main(["list"]) == 0
+        argv = ["bench", "-a", "foa", "-p", "Sphere:dim=3", "--runs", "2", "--max-iter", "3"]
+        assert main([*argv, "--in-process", "-q", "-o", {str(tmp_path / "r.jsonl")!r}]) == 0
+        loaded = sorted(m for m in sys.modules if m.split(".")[0] in BLOCKED)
+        assert not loaded, loaded
+        print("core ok")
+        """
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", script], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert proc.stdout.rstrip().endswith("core ok")
+    assert "cma-es" in proc.stdout and "nevergrad" in proc.stdout  # listed, extra or not
