@@ -28,16 +28,21 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "run, its budget --budget-multiplier x dim evaluations.",
     )
     g.add_argument("--suite", choices=("bbob",), help="run a COCO suite instead of a grid")
-    g.add_argument("--functions", nargs="+", type=positive_int, metavar="F", help="1 .. 24 (all)")
-    g.add_argument("--instances", nargs="+", type=positive_int, metavar="I", help="(COCO's)")
     g.add_argument(
-        "--dims", nargs="+", type=positive_int, metavar="D", help="of 2 3 5 10 20 40 (all)"
+        "--functions", nargs="+", type=positive_int, metavar="F", help="of 1 .. 24 (default all)"
+    )
+    g.add_argument(
+        "--instances", nargs="+", type=positive_int, metavar="I", help="(default COCO's current)"
+    )
+    g.add_argument(
+        "--dims", nargs="+", type=positive_int, metavar="D", help="of 2 3 5 10 20 40 (default all)"
     )
     g.add_argument(
         "--budget-multiplier",
         type=_positive_float,
         default=100.0,
-        help="evaluations per problem = this x dim (100)",
+        metavar="K",
+        help="evaluations per problem = K x dim (100)",
     )
 
 
