@@ -22,7 +22,8 @@ It raises ``AssertionError`` naming the first broken rule, and checks that
 * ``state_dict()`` holds plain data only (arrays, numbers, strings, lists/dicts; no
   pickle) that matches the declared ``state_fields``, and a fresh instance that loads it --
   between iterations or between an ``ask()`` and its ``tell()``, as it is, after a JSON
-  round trip, or through a checkpoint file (``save`` / ``load``) -- continues to the
+  round trip (for the typed ``state_fields``, not 0.1's ``_state_keys``), or through a
+  checkpoint file (``save`` / ``load``) -- continues to the
   identical result; a refused load (a truncated generator list) leaves the instance as it was;
 * bad input is refused with a clear error and leaves the run intact: ``tell()`` with the
   wrong shape, NaN fitness or candidates that were not asked (``ValueError``), ``tell()``
@@ -142,6 +143,8 @@ class _Checker:
         for key in ("display_name", "description"):
             if not isinstance(getattr(cls, key), str):
                 self.fail(f"{key} must be a str, got {getattr(cls, key)!r}")
+        if not cls.display_name:
+            self.fail("display_name must not be empty (it defaults to name)")
         if "\n" in cls.description:
             self.fail(f"description must be one line, got {cls.description!r}")
         if not (cls.paper is None or isinstance(cls.paper, str)):
@@ -240,7 +243,10 @@ class _Checker:
 
     def check_state_dict(self, reference: list) -> None:
         half = max(1, len(reference) // 2)
-        for pending, how in ((False, "dict"), (True, "dict"), (False, "json"), (True, "file")):
+        ways = [(False, "dict"), (True, "dict"), (False, "json"), (True, "file")]
+        if not self.cls.state_fields and getattr(self.cls, "_state_keys", ()):
+            del ways[2]  # 0.1's untyped _state_keys: JSON turns its arrays into lists
+        for pending, how in ways:
             a = self.make(seed=_SEED, runs=3)
             self.run(a, 3, upto=half)
             X = a.ask() if pending else None

@@ -12,7 +12,8 @@ The README section "Writing an optimiser" walks through one.
   names are a ``TypeError`` listing the accepted ones).
 * ``runs=R`` holds R independent runs as one batched state: ``ask()`` returns candidates of
   shape ``(R, n, dim)`` and ``tell`` takes fitness ``(R, n)``; with ``runs=None`` the run
-  axis is dropped from what the user sees (``(n, dim)``, ``(n,)``, a float ``best_f``).
+  axis is dropped from what the user sees (``(n, dim)``, ``(n,)``, a float ``best_f``):
+  ``runs`` is then 1 and ``batched`` false.
   ``n`` may change between asks (an initialisation step, HMFOA's one fly at a time).
 * Seeds follow :func:`fofly._seeding.run_generators`: one ``Generator`` per run, so batched
   runs equal the same seeds run one at a time.
@@ -258,7 +259,8 @@ class Algorithm:
 
     #: registry name, e.g. ``"hmfoa"``
     name: ClassVar[str] = ""
-    #: name shown in tables, plots and ``fofly list`` (defaults to ``name``)
+    #: name shown in tables, plots and ``fofly list`` (a class that sets ``name`` but not
+    #: this gets ``display_name = name``)
     display_name: ClassVar[str] = ""
     #: one line saying what the algorithm is
     description: ClassVar[str] = ""
@@ -294,6 +296,8 @@ class Algorithm:
         cls._legacy = cls.observe is Algorithm.observe and cls._tell is not Algorithm._tell
         if "_init_tells" in cls.__dict__ and "init_tells" not in cls.__dict__:
             cls.init_tells = cls.__dict__["_init_tells"]
+        if "name" in cls.__dict__ and not cls.__dict__.get("display_name"):
+            cls.display_name = cls.name  # a class that names itself is shown by that name
 
     def __init__(
         self,
@@ -453,21 +457,8 @@ class Algorithm:
         if self._pending is None:
             raise RuntimeError("tell() without a pending ask(): call ask() first")
         P = self._pending
-        X = np.asarray(_to_numpy(X))
-        F = np.asarray(_to_numpy(F))
-        if X.dtype.kind not in "fiu":
-            raise ValueError(f"X must be real numbers, got dtype {X.dtype}")
-        if F.dtype.kind not in "fiu":
-            raise ValueError(
-                f"F must be real numbers (the fitness), got dtype {F.dtype}"
-                + (
-                    " (complex: is the objective returning complex values?)"
-                    if F.dtype.kind == "c"
-                    else ""
-                )
-            )
-        X = X.astype(np.float64, copy=False)
-        F = F.astype(np.float64, copy=False)
+        X = _real(X, "X")
+        F = _real(F, "F")
         if not self.batched:
             X, F = X[None], F[None]
         if X.shape != P.shape:
@@ -794,19 +785,35 @@ class Algorithm:
             elif (cls.name or cls.__name__) != doc["algorithm"]:
                 raise CheckpointError(f"{str(path)!r} holds {doc['algorithm']!r}, not {cls.name!r}")
             params = _from_json(doc["params"], members)
+            state = _from_json(doc["state"], members)
             algo = target(
                 bounds=(doc["lower"], doc["upper"]),
                 pop_size=doc["pop_size"],
                 max_iter=doc["max_iter"],
                 runs=doc["runs"],
+                seed=_generators_like(state, doc["runs"]),
                 x0=doc.get("x0"),
                 **params,
             )
-            state = _from_json(doc["state"], members)
         except KeyError as exc:
             raise CheckpointError(f"{str(path)!r} lacks the entry {exc}") from None
         algo.load_state_dict(state)
         return algo
+
+
+def _generators_like(state: Any, runs: int | None) -> Any:
+    """Fresh generators of the saved bit-generator kinds (PCG64, Philox, ...), else None."""
+    states = state.get("rng") if isinstance(state, dict) else None
+    if not isinstance(states, list) or len(states) != (1 if runs is None else runs):
+        return None  # the load refuses it with the reason
+    kinds = [
+        getattr(np.random, str(s.get("bit_generator")), None) for s in states if isinstance(s, dict)
+    ]
+    if len(kinds) != len(states) or not all(
+        isinstance(k, type) and issubclass(k, np.random.BitGenerator) for k in kinds
+    ):
+        return None
+    return [np.random.Generator(k()) for k in kinds]
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -876,6 +883,17 @@ def _copy(v: Any) -> Any:
     if isinstance(v, dict):
         return {k: _copy(x) for k, x in v.items()}
     return v
+
+
+def _real(a: Any, what: str) -> np.ndarray:
+    """``a`` as a float64 array; ``ValueError`` unless it holds real numbers (no complex/str)."""
+    if type(a) is np.ndarray and a.dtype == np.float64:  # the common case, no copy
+        return a
+    a = np.asarray(_to_numpy(a))
+    if a.dtype.kind not in "fiu":
+        hint = " (complex values: the imaginary part would be lost)" if a.dtype.kind == "c" else ""
+        raise ValueError(f"{what} must be real numbers, got dtype {a.dtype}{hint}")
+    return a.astype(np.float64, copy=False)
 
 
 def _to_numpy(F: Any) -> Any:
