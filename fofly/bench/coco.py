@@ -33,6 +33,7 @@ import os
 import re
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -43,10 +44,43 @@ from ..envs.bbob import SUITE_DIMENSIONS, BBOBProblem, check_function
 from ..errors import ArgumentValueError, check_int, check_real
 from .grid import AlgorithmSpec, algorithm_spec
 
-__all__ = ["SUITE", "problem_seed", "run_suite", "solve"]
+__all__ = ["SUITE", "InfoRecord", "problem_seed", "read_info", "run_suite", "solve"]
 
 #: the COCO suite fofly runs
 SUITE = "bbob"
+
+
+@dataclass(frozen=True)
+class InfoRecord:
+    """One problem's run as COCO's ``.info`` file records it: ``precision`` is the best
+    ``f - f*`` reached (COCO writes 2 significant digits), after ``evaluations``."""
+
+    function: int
+    dim: int
+    instance: int
+    evaluations: int
+    precision: float
+
+
+_HEADER = re.compile(r"funcId\s*=\s*(\d+),\s*DIM\s*=\s*(\d+)")
+
+
+def read_info(folder: str | os.PathLike[str]) -> list[InfoRecord]:
+    """Every run recorded in the ``.info`` files of a COCO data folder, sorted by
+    (function, dim, instance): a summary for tables, without cocopp."""
+    out = []
+    for path in sorted(Path(folder).glob("*.info")):
+        header: re.Match[str] | None = None
+        for line in path.read_text().splitlines():
+            if line.startswith("suite"):
+                header = _HEADER.search(line)
+            elif header is not None and line.startswith("data_"):
+                f, d = int(header.group(1)), int(header.group(2))
+                for item in line.split(", ")[1:]:
+                    instance, _, rest = item.partition(":")
+                    evals, _, precision = rest.partition("|")
+                    out.append(InfoRecord(f, d, int(instance), int(evals), float(precision)))
+    return sorted(out, key=lambda r: (r.function, r.dim, r.instance))
 
 
 def problem_seed(seed: int, function: int, dim: int, instance: int) -> np.random.SeedSequence:

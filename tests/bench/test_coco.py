@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import os
-import re
 import subprocess
 import sys
 from pathlib import Path
@@ -17,18 +16,6 @@ ARGS = ["--functions", "1", "8", "15", "--instances", "1", "2", "--dims", "2", "
 ARGS += ["--budget-multiplier", "12", "-q"]
 
 
-def _evaluations(folder: Path) -> dict[tuple[int, int, int], int]:
-    """(function, dim, instance) -> evaluations, read from COCO's .info files."""
-    out = {}
-    for info in folder.glob("*.info"):
-        text = info.read_text()
-        for f, d, runs in re.findall(r"funcId = (\d+), DIM = (\d+),.*?\n.*?\n[^,]+, (.*)", text):
-            for item in runs.split(", "):
-                instance, rest = item.split(":")
-                out[int(f), int(d), int(instance)] = int(rest.split("|")[0])
-    return out
-
-
 @pytest.fixture(scope="module")
 def run(tmp_path_factory):
     out = tmp_path_factory.mktemp("coco") / "exdata"
@@ -39,13 +26,29 @@ def run(tmp_path_factory):
 def test_one_coco_folder_per_algorithm_with_every_problem(run, capsys):
     assert sorted(p.name for p in run.iterdir()) == ["CMA-ES", "FOA"]
     for name, pop in (("CMA-ES", {2: 6, 5: 8}), ("FOA", {2: 60, 5: 60})):
-        evals = _evaluations(run / name)
-        assert sorted(evals) == [(f, d, i) for f in (1, 8, 15) for d in (2, 5) for i in (1, 2)]
-        for (_, d, _), n in evals.items():
-            budget = 12 * d  # the run stops at the first ask that reaches the budget
-            assert budget <= n < budget + pop[d] or (n == pop[d] > budget)
+        records = coco.read_info(run / name)
+        keys = [(r.function, r.dim, r.instance) for r in records]
+        assert keys == [(f, d, i) for f in (1, 8, 15) for d in (2, 5) for i in (1, 2)]
+        for r in records:
+            budget = 12 * r.dim  # the run stops at the first ask that reaches the budget
+            n, m = r.evaluations, pop[r.dim]
+            assert budget <= n < budget + m or (n == m > budget)
+            assert r.precision > 0
         assert (run / name / "data_f8" / "bbobexp_f8_DIM5.dat").is_file()
     assert not Path("exdata").exists()  # nothing left in the working directory
+
+
+def test_coco_records_what_fofly_computes(run):
+    """The same run on the plain (unobserved) problem: COCO logged fofly's own numbers."""
+    from fofly.envs.bbob import BBOBProblem
+
+    (record,) = [
+        r for r in coco.read_info(run / "CMA-ES") if (r.function, r.dim, r.instance) == (8, 5, 2)
+    ]
+    p = BBOBProblem(8, 2, 5)
+    n = coco.solve("cma-es", p, 12 * 5, seed=coco.problem_seed(0, 8, 5, 2))
+    assert n == record.evaluations
+    assert f"{p.best_fitness - p.optimum:.1e}" == f"{record.precision:.1e}"
 
 
 @pytest.mark.slow
