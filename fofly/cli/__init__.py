@@ -7,6 +7,8 @@
 * ``fofly ik``: joint vectors for target poses (:func:`fofly.ik.solve`), as a table, a file or
   a drawing of the arm.
 
+``fofly --version`` prints the version; a bare ``fofly`` prints this help (exit 0).
+
 Exit status: 0 on success, 2 for bad input (unknown names, bad numbers, a foreign or
 corrupt results file, a missing input file, an output path that cannot be written, a full
 disk), 1 when a run fails, 130 when interrupted (Ctrl-C, ``SIGINT``), 143
@@ -34,10 +36,13 @@ SUBCOMMANDS = (listing, bench, report, demo, ik)
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from fofly import __version__
+
     parser = argparse.ArgumentParser(
         prog="fofly", description="Fruit-fly optimisation: problems, optimisers, benchmarks."
     )
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("-V", "--version", action="version", version=f"fofly {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for module in SUBCOMMANDS:
         module.add_parser(sub)
     return parser
@@ -97,6 +102,9 @@ def _library_messages(prefix: str, quiet: bool) -> Iterator[None]:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    if args.command is None:  # a bare ``fofly``: the help, as git and pip do
+        parser.print_help()
+        return 0
     from fofly.bench import GridError, ResultsError
     from fofly.errors import FoflyError
 

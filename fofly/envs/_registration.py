@@ -103,6 +103,8 @@ BUILTIN_PROBLEMS: list[ProblemEntry] = [
     ),
     ProblemEntry("YuMiIK", f"{_REG}:yumi_ik", {}, f"{_REG}:yumi_ik_vector"),
     ProblemEntry("IK", f"{_REG}:ik", {}, f"{_REG}:ik_vector"),
+    # COCO's bbob suite (function, instance, dim are make kwargs; cocoex is the coco extra)
+    ProblemEntry("BBOB", "fofly.envs.bbob:BBOBProblem", {}, "fofly.envs.bbob:make_vector"),
 ]
 
 _REGISTERED: dict[str, ProblemEntry] = {}
