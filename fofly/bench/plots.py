@@ -42,7 +42,7 @@ def convergence_figure(
     rows = math.ceil(n / cols)
     labels = list(dict.fromkeys(s.algorithm.label for _, stats in panels for s in stats))
     width = max(3.6 * cols + 0.4, 6.0)
-    ncol = min(len(labels), 7, max(2, int(width // 1.5)))
+    ncol = max(1, min(len(labels), 7, max(2, int(width // 1.5))))
     height = 2.9 * rows + 0.5 + 0.2 * math.ceil(len(labels) / ncol)
     fig, axes = new_figure(rows, cols, figsize=(width, height))
     style = styles(labels)

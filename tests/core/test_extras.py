@@ -82,9 +82,7 @@ def test_missing_matplotlib(monkeypatch, tmp_path):
     _blocked(monkeypatch, "matplotlib", "matplotlib.pyplot")
     with pytest.raises(MissingDependencyError) as exc:
         plot_convergence([("f1", [])], tmp_path / "fig.png")
-    assert (
-        str(exc.value) == f"matplotlib is needed for figures but is not installed; {_pip('plot')}"
-    )
+    assert str(exc.value) == f"matplotlib is needed for plots but is not installed; {_pip('plot')}"
 
 
 def test_the_core_works_with_every_extra_blocked(tmp_path):
