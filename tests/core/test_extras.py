@@ -21,8 +21,10 @@ EXTRA_MODULES = ("matplotlib", "dask", "distributed", "cma", "nevergrad", "cocoe
 
 
 def _blocked(monkeypatch, *modules):
-    for m in modules:
-        monkeypatch.setitem(sys.modules, m, None)  # `import m` now raises ImportError
+    """``import m`` (and of any submodule already imported) now raises ImportError."""
+    loaded = [k for k in sys.modules if any(k.startswith(f"{m}.") for m in modules)]
+    for m in [*modules, *loaded]:
+        monkeypatch.setitem(sys.modules, m, None)
 
 
 def _pip(extra):
