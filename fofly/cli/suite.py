@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 
 from .args import UsageError, positive_int
@@ -44,6 +45,28 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="K",
         help="evaluations per problem = K x dim (100)",
     )
+    g.add_argument(
+        "--summary",
+        metavar="FILE",
+        help="also write a Markdown table of the runs (median f - f* per function and D)",
+    )
+
+
+def _command(args: argparse.Namespace) -> str:
+    """The ``fofly bench --suite`` command line that reproduces this run."""
+    parts = ["fofly bench --suite", args.suite, "-a", *args.algorithms]
+    for flag, values in (
+        ("--functions", args.functions),
+        ("--instances", args.instances),
+        ("--dims", args.dims),
+    ):
+        if values:
+            parts += [flag, *map(str, values)]
+    parts += ["--budget-multiplier", f"{args.budget_multiplier:g}", "--seed", str(args.seed)]
+    if args.pop_size is not None:
+        parts += ["--pop-size", str(args.pop_size)]
+    parts += ["-o", args.results or "exdata", "--summary", args.summary]
+    return " ".join(parts)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -65,6 +88,9 @@ def run(args: argparse.Namespace) -> int:
         pop_size=args.pop_size,
         quiet=args.quiet,
     )
+    if args.summary:
+        cocopp = " ".join(["python -m cocopp", *(os.path.relpath(f) for f in folders)])
+        coco.write_summary(folders, args.summary, command=f"{_command(args)}\n{cocopp}")
     for folder in folders:
         print(folder)
     if not args.quiet:

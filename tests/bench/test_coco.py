@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from fofly.bench import coco
@@ -105,3 +107,27 @@ def test_bad_suite_input_exits_2(argv, message, capsys, tmp_path):
         main(["bench", "--suite", "bbob", *argv, "-o", str(tmp_path / "x"), "-q"])
     assert exc.value.code == 2
     assert message in capsys.readouterr().err
+
+
+def test_summary_table_holds_the_median_precision_and_solved_counts(run, tmp_path):
+    folders = [run / "CMA-ES", run / "FOA"]
+    path = coco.write_summary(folders, tmp_path / "bbob.md", command="fofly bench --suite bbob")
+    text = path.read_text()
+    assert "fofly bench --suite bbob" in text
+    cells = {}
+    for line in text.splitlines():
+        if re.match(r"\| f\d+ ", line):
+            f, d, *rest = (c.strip() for c in line.strip("|").split("|"))
+            cells[f, int(d)] = rest
+    assert set(cells) == {(f"f{f}", d) for f in (1, 8, 15) for d in (2, 5)}
+    for k, folder in enumerate(folders):
+        records = coco.read_info(folder)
+        for (f, d), row in cells.items():
+            vals = [r.precision for r in records if (f"f{r.function}", r.dim) == (f, d)]
+            solved = sum(v <= coco.SOLVED for v in vals)
+            assert row[k] == f"{float(np.median(vals)):.2e} ({solved}/{len(vals)})"
+
+
+def test_summary_of_an_empty_folder_is_refused(tmp_path):
+    with pytest.raises(ValueError, match=r"no COCO \.info data"):
+        coco.summary([tmp_path])
