@@ -598,19 +598,8 @@ class Algorithm:
 
     def state_dict(self) -> dict[str, Any]:
         """The full state as plain arrays, numbers, strings and generator-state dicts."""
-        state = {f.name: _copy(getattr(self, f.name)) for f in self._fields()}
-        return {
-            "algorithm": self.name or type(self).__name__,
-            "settings": self._settings(),
-            "nit": self._nit,
-            "ntold": self._ntold,
-            "nfev": self._nfev.copy(),
-            "best_x": self._best_x.copy(),
-            "best_f": self._best_f.copy(),
-            "pending": None if self._pending is None else self._pending.copy(),
-            "rng": [g.bit_generator.state for g in self._rngs],
-            "state": state,
-        }
+        head = {"algorithm": self.name or type(self).__name__, "settings": self._settings()}
+        return head | self._snapshot()
 
     def load_state_dict(self, sd: dict[str, Any]) -> None:
         """Restore a state saved by :meth:`state_dict` (of the same algorithm and settings).

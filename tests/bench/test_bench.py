@@ -292,20 +292,6 @@ def test_killed_bench_rerun_gives_the_uninterrupted_report(tmp_path):
 
 
 # -- progress ------------------------------------------------------------------------------
-class _Stream:
-    def __init__(self, tty: bool) -> None:
-        self.text, self.tty = "", tty
-
-    def write(self, s: str) -> None:
-        self.text += s
-
-    def flush(self) -> None:
-        pass
-
-    def isatty(self) -> bool:
-        return self.tty
-
-
 def test_format_seconds():
     from fofly.bench.progress import format_seconds
 
