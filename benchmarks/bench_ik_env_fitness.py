@@ -21,15 +21,9 @@ import time
 import numpy as np
 
 import fofly
-
-
-def _sum12(D):
-    F = D[..., 0, 0] + D[..., 0, 1]
-    for r in range(3):
-        for c in range(4):
-            if r or c > 1:
-                F = F + D[..., r, c]
-    return F
+from fofly.robots._fk import (
+    _sum12,  # the kernel's own fixed-order sum, for a like-for-like pose path
+)
 
 
 def main() -> None:
