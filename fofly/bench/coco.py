@@ -1,11 +1,11 @@
 """A COCO experiment: registered algorithms on the ``bbob`` suite, logged by COCO's observer.
 
 >>> from fofly.bench import coco
->>> coco.run_suite(["hmfoa", "cma-es"], "exdata", functions=[1, 8], dims=[2, 5],
+>>> coco.run_suite(["foa", "cma-es"], "exdata", functions=[1, 8], dims=[2, 5],
 ...                budget_multiplier=100)                          # doctest: +SKIP
-[PosixPath('exdata/HMFOA'), PosixPath('exdata/CMA-ES')]
+[PosixPath('exdata/FOA'), PosixPath('exdata/CMA-ES')]
 
-Then ``python -m cocopp exdata/HMFOA exdata/CMA-ES`` draws COCO's ECDF figures and tables
+Then ``python -m cocopp exdata/FOA exdata/CMA-ES`` draws COCO's ECDF figures and tables
 (``fofly bench --suite bbob`` does the same from the shell).  COCO's conventions:
 
 * the budget of a problem is ``budget_multiplier * dim`` evaluations;

@@ -177,7 +177,7 @@ def run_key(algorithm: str, problem: dict[str, Any], settings: dict[str, Any], s
 
 def canonical_hyper(algorithm: str, hyper: dict[str, Any]) -> dict[str, Any]:
     """``hyper`` without the settings equal to the algorithm's defaults, so that
-    ``hmfoa:bound=rule21`` is the run ``hmfoa`` (unchanged if the algorithm cannot be loaded)."""
+    ``foa:bound=clip`` is the run ``foa`` (unchanged if the algorithm cannot be loaded)."""
     from .. import algorithms
 
     try:
