@@ -15,7 +15,7 @@ import importlib
 from typing import Any
 
 from . import algorithms, envs, errors
-from .envs import Problem
+from .envs import Problem, make
 from .errors import FoflyError, UnknownNameError
 
 __version__ = "0.1.0"
@@ -37,21 +37,6 @@ __all__ = [
 ]
 
 _LAZY_MODULES = {"robots", "testing", "bench", "plotting"}
-
-
-def make(env_id: str, **kwargs: Any) -> Problem:
-    """Make a fofly problem by id: ``"Sphere"``, ``"Sphere-v0"`` or ``"fofly/Sphere-v0"``.
-
-    Returns the bare problem (``gymnasium.make(...).unwrapped``), whose ``evaluate()`` takes
-    whole batches; use ``gymnasium.make`` for the wrapped Gymnasium env.  The id is parsed by
-    :func:`fofly.envs.resolve_id` (Gymnasium's own helpers); unknown kwargs are refused with
-    the accepted ones named.
-    """
-    import gymnasium as gym
-
-    full = envs.resolve_id(env_id)
-    envs.check_make_kwargs(full, kwargs)
-    return gym.make(full, **kwargs).unwrapped
 
 
 def __getattr__(name: str) -> Any:

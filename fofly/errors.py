@@ -19,9 +19,10 @@ status 2.
 from __future__ import annotations
 
 import difflib
+import inspect
 import math
 import numbers
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping
 from typing import Any
 
 __all__ = [
@@ -33,6 +34,7 @@ __all__ = [
     "check_choice",
     "check_int",
     "check_real",
+    "refuse_unknown_kwargs",
 ]
 
 
@@ -111,3 +113,26 @@ def check_choice(name: str, value: Any, choices: Iterable[Any]) -> Any:
     if value not in options:
         raise ArgumentValueError(f"{name} must be one of {options}, got {value!r}")
     return value
+
+
+def refuse_unknown_kwargs(
+    label: str, target: Any, kwargs: Mapping[str, Any], fixed: Any = ()
+) -> None:
+    """Refuse keyword arguments ``target`` does not take (or that are ``fixed``), naming the
+    accepted ones: ``fofly/Sphere-v0 got unknown keyword argument(s) ['dimension']; accepted:
+    dim``.  A target taking ``**kwargs`` accepts anything."""
+    params = inspect.signature(target).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    takes = [
+        n
+        for n, p in params.items()
+        if p.kind not in (p.VAR_POSITIONAL, p.POSITIONAL_ONLY) and n != "self" and n not in fixed
+    ]
+    unknown = sorted(set(kwargs) - set(takes))
+    if unknown:
+        shown = [n for n in takes if n != "render_mode"]
+        raise ArgumentTypeError(
+            f"{label} got unknown keyword argument(s) {unknown}; "
+            f"accepted: {', '.join(shown) or 'none'}"
+        )

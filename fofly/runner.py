@@ -49,7 +49,7 @@ def _problem(env_or_id: Any, bounds: Any, vectorize: bool, options: dict[str, An
     if isinstance(env_or_id, str):
         if bounds is not None:
             raise ArgumentTypeError("bounds= is for a plain function; a problem id has its box")
-        from . import make
+        from .envs import make
 
         return make(env_or_id, **options)
     p = getattr(env_or_id, "unwrapped", env_or_id)

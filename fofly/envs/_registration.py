@@ -21,7 +21,6 @@ Gymnasium 1.x has no entry-point env plugins, so registration happens on import;
 from __future__ import annotations
 
 import importlib
-import inspect
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -29,7 +28,7 @@ from typing import Any
 import gymnasium as gym
 from gymnasium.envs.registration import find_highest_version, get_env_id, parse_env_id
 
-from ..errors import ArgumentTypeError, ArgumentValueError, UnknownNameError
+from ..errors import ArgumentTypeError, ArgumentValueError, UnknownNameError, refuse_unknown_kwargs
 
 __all__ = [
     "BUILTIN_PROBLEMS",
@@ -37,6 +36,7 @@ __all__ = [
     "CheckedFactory",
     "ProblemEntry",
     "check_make_kwargs",
+    "make",
     "problem_ids",
     "refuse_unknown_kwargs",
     "register_all",
@@ -165,32 +165,23 @@ def resolve_id(name: str) -> str:
     raise UnknownNameError("problem", name, known)
 
 
-def refuse_unknown_kwargs(
-    label: str, target: Any, kwargs: Mapping[str, Any], fixed: Any = ()
-) -> None:
-    """Refuse keyword arguments ``target`` does not take (or that are ``fixed``), naming the
-    accepted ones: ``fofly/Sphere-v0 got unknown keyword argument(s) ['dimension']; accepted:
-    dim``.  A target taking ``**kwargs`` accepts anything."""
-    params = inspect.signature(target).parameters
-    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
-        return
-    takes = [
-        n
-        for n, p in params.items()
-        if p.kind not in (p.VAR_POSITIONAL, p.POSITIONAL_ONLY) and n != "self" and n not in fixed
-    ]
-    unknown = sorted(set(kwargs) - set(takes))
-    if unknown:
-        shown = [n for n in takes if n != "render_mode"]
-        raise ArgumentTypeError(
-            f"{label} got unknown keyword argument(s) {unknown}; "
-            f"accepted: {', '.join(shown) or 'none'}"
-        )
-
-
 def _load(target: str) -> Any:
     module, _, attr = target.partition(":")
     return getattr(importlib.import_module(module), attr)
+
+
+def make(env_id: str, **kwargs: Any) -> Any:
+    """Make a fofly problem by id: ``"Sphere"``, ``"Sphere-v0"`` or ``"fofly/Sphere-v0"``
+    (``fofly.make``).
+
+    Returns the bare problem (``gymnasium.make(...).unwrapped``), whose ``evaluate()`` takes
+    whole batches; use ``gymnasium.make`` for the wrapped Gymnasium env.  The id is parsed by
+    :func:`resolve_id` (Gymnasium's own helpers); unknown kwargs are refused with the accepted
+    ones named.
+    """
+    full = resolve_id(env_id)
+    check_make_kwargs(full, kwargs)
+    return gym.make(full, **kwargs).unwrapped
 
 
 def check_make_kwargs(env_id: str, kwargs: Mapping[str, Any]) -> None:

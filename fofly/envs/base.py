@@ -31,14 +31,10 @@ from gymnasium import spaces
 from gymnasium.vector import VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .._arrays import is_torch
 from ..errors import ArgumentTypeError, ArgumentValueError
 
 __all__ = ["FunctionProblem", "Problem", "ProblemVectorEnv", "is_torch"]
-
-
-def is_torch(x: Any) -> bool:
-    """True for a torch tensor (checked without importing torch)."""
-    return type(x).__module__.startswith("torch") and hasattr(x, "detach")
 
 
 class Problem(gym.Env):

@@ -32,8 +32,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ..errors import ArgumentTypeError, ArgumentValueError, check_int
-from ._registration import refuse_unknown_kwargs
+from ..errors import ArgumentTypeError, ArgumentValueError, check_int, refuse_unknown_kwargs
 from .base import Problem, is_torch
 
 __all__ = [

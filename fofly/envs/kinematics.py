@@ -49,7 +49,7 @@ from typing import Any, ClassVar
 import gymnasium as gym
 import numpy as np
 
-from ..paper import IK_LAMBDA, IK_TARGET
+from ..data.shi2020 import IK_LAMBDA, IK_TARGET
 from ..robots.targets import ORTHONORMAL_TOL, check_target
 from .base import Problem, is_torch
 

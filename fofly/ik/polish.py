@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from ..paper import IK_LAMBDA
+from ..data.shi2020 import IK_LAMBDA
 from ..robots.targets import check_target
 from .lm import _cholesky_solve
 

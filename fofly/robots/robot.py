@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import is_torch
 from ._fk import ChainKernel
 from .dh import END_LINK, dh_spec
 from .urdf import ChainSpec, build_chain, load_urdf_text, parse_urdf, write_urdf
@@ -100,8 +101,6 @@ class Robot:
 
     # -- kinematics ----------------------------------------------------------------------
     def _check_q(self, q: Any) -> Any:
-        from ..envs.base import is_torch
-
         if is_torch(q):
             import torch
 

@@ -8,7 +8,7 @@ Table 6 pose errors (tests/test_kinematics.py).  The end link ``tool`` is the fr
 
 from __future__ import annotations
 
-from ..paper import YUMI_LEFT_DH
+from ..data.shi2020 import YUMI_LEFT_DH
 from .robot import Robot, from_dh
 
 __all__ = ["yumi_left"]

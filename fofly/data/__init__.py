@@ -1,0 +1,1 @@
+"""Package data that every layer may read (no imports from fofly): :mod:`.shi2020`."""
