@@ -209,3 +209,25 @@ def test_the_readme_optimiser_passes_check_algorithm():
     cls = scope["ShrinkingSearch"]
     check_algorithm(cls)
     assert cls.display_name == "Shrinking search" and cls(CheckProblem()).pop_size == 40
+
+
+class BatchDependentBowl(CheckProblem):
+    """A row's value depends on how many points share the call (as a stacked BLAS product's
+    last bits can): the kind of problem that breaks "a run depends on its seed alone"."""
+
+    def fitness(self, X):
+        return super().fitness(X) + 1e-12 * (np.size(X) // np.shape(X)[-1])
+
+
+def test_a_batch_dependent_problem_is_caught():
+    with pytest.raises(AssertionError, match=r"alone|best_x does not evaluate to best_f"):
+        check_algorithm("foa", problem=BatchDependentBowl())
+
+
+_BUILTINS = [n for n, i in fofly.algorithms.available().items() if i.dist == "fofly"]
+
+
+@pytest.mark.parametrize("name", _BUILTINS)
+def test_every_builtin_is_batch_invariant_on_the_yumi_ik(name):
+    # the YuMi IK's FK kernel was BLAS-dependent once (issue 10 item 3); rows are now fixed-order
+    check_algorithm(name, problem=fofly.make("YuMiIK"))
