@@ -12,8 +12,11 @@ eq. 25 target (solve at 1e-3 mm / 1e-6 rad, then ``refine_paper_fitness``: eq. 2
 <= 1.5e-10 in 50 seeds, time per seed), and the global stage
 ("hmfoa") on the hard set.
 
-pytorch-kinematics (10 retries x 50 iterations, its defaults otherwise) is slow, so it runs
-on the first ``--pk-targets`` targets of each set (printed); its targets/s is per target.
+pytorch-kinematics (10 retries x 50 iterations, its defaults otherwise) runs on the same
+targets (all of them by default, ``--pk-targets`` for fewer), in batches of ``--pk-batch``
+(1,000: its early stop ends a batch once every target in it has converged, so smaller batches
+favour it) with ``--torch-threads`` threads (default 1: on this shared 2-core machine two
+torch threads run pk ~20x slower than one; fofly and roboticstoolbox are single-threaded).
 
     pip install -e '.[ik-bench]'    # roboticstoolbox-python (installs with numpy >= 2)
     python benchmarks/bench_ik_solvers.py [--quick]
@@ -65,7 +68,7 @@ def run_fofly(arm, T, tight, seed=1, **kw):
     return r.joints[:, 0], time.perf_counter() - t, r
 
 
-def run_pk(arm, T, tight):
+def run_pk(arm, T, tight, batch=1000):
     import pytorch_kinematics as pk
 
     lim = torch.tensor(np.stack([arm.lower, arm.upper], 1))
@@ -73,13 +76,16 @@ def run_pk(arm, T, tight):
         arm.chain, max_iterations=50, num_retries=10, joint_limits=lim,
         early_stopping_any_converged=True, pos_tolerance=tight[0], rot_tolerance=tight[1],
     )  # fmt: skip
-    t = time.perf_counter()
-    sol = ik.solve(pk.Transform3d(matrix=torch.from_numpy(T)))
-    dt = time.perf_counter() - t
-    S = sol.solutions.detach().numpy()  # (K, retries, n)
-    err = (sol.err_pos / tight[0]).detach().numpy() + (sol.err_rot / tight[1]).detach().numpy()
-    best = np.argmin(err, 1)
-    return S[np.arange(len(T)), best], dt
+    out, dt = [], 0.0
+    for i in range(0, len(T), batch):
+        t = time.perf_counter()
+        sol = ik.solve(pk.Transform3d(matrix=torch.from_numpy(T[i : i + batch])))
+        dt += time.perf_counter() - t
+        S = sol.solutions.detach().numpy()  # (k, retries, n)
+        err = (sol.err_pos / tight[0]).detach().numpy()
+        err = err + (sol.err_rot / tight[1]).detach().numpy()
+        out.append(S[np.arange(len(S)), np.argmin(err, 1)])
+    return np.concatenate(out), dt
 
 
 def _rtb_robot(arm):
@@ -119,12 +125,16 @@ def _latency(fn, T, n):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a short run (fewer targets)")
-    ap.add_argument("--pk-targets", type=int, default=None)
+    ap.add_argument("--pk-targets", type=int, default=None, help="pk on the first N (all)")
+    ap.add_argument("--pk-batch", type=int, default=1000, help="pk targets per solve call")
+    ap.add_argument("--torch-threads", type=int, default=1, help="torch threads for pk")
     args = ap.parse_args()
+    torch.set_num_threads(args.torch_threads)
     n_main, n_hard = (500, 100) if args.quick else (10_000, 1_000)
-    n_pk = args.pk_targets or (50 if args.quick else 200)
+    n_pk = args.pk_targets or n_main
     n_lat, n_multi = (20, 20) if args.quick else (200, 200)
-    print(f"targets {n_main} + hard {n_hard} per arm (seed 0); pk on the first {n_pk}; "
+    print(f"targets {n_main} + hard {n_hard} per arm (seed 0); pk on the first {n_pk} "
+          f"in batches of {args.pk_batch}; "
           f"latency over {n_lat} single targets; num_solutions=8 on {n_multi}; "
           f"OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE')!r}; "
           f"torch threads {torch.get_num_threads()}")  # fmt: skip
@@ -160,7 +170,7 @@ def main() -> None:
             except Exception as exc:
                 print(f"  rtb failed: {exc!r}")
             Tp = T[:n_pk]
-            q, dt = run_pk(arm, Tp, tight)
+            q, dt = run_pk(arm, Tp, tight, args.pk_batch)
             rows.append((f"pk PseudoInverseIK[{len(Tp)}]", *_score(arm, q, Tp, tight, loose),
                          len(Tp) / dt))  # fmt: skip
             for r in rows:
