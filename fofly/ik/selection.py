@@ -28,6 +28,12 @@ def select(
     prefix = np.where(unresolved.any(1), unresolved.argmax(1), A)
     chosen = np.full((K, num), -1, dtype=np.int64)
     count = np.zeros(K, dtype=np.int64)
+    if num == 1:  # the first converged attempt of the resolved prefix (the loop's answer)
+        cand = (status == CONVERGED) & (np.arange(A) < prefix[:, None])
+        has = cand.any(1)
+        chosen[has, 0] = cand.argmax(1)[has]
+        count[has] = 1
+        return chosen, count, (count >= num) | (prefix >= A)
     rows = np.arange(K)
     for a in range(int(prefix.max(initial=0))):  # only resolved attempts can be chosen
         cand = (status[:, a] == CONVERGED) & (a < prefix) & (count < num)
