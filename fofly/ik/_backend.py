@@ -50,6 +50,9 @@ class Backend:
     def concat(self, parts: list[Any]) -> Any:
         return np.concatenate(parts, -1)
 
+    def concat0(self, parts: list[Any]) -> Any:
+        return np.concatenate(parts, 0)
+
 
 class TorchBackend(Backend):
     is_torch = True
@@ -89,6 +92,9 @@ class TorchBackend(Backend):
 
     def concat(self, parts: list[Any]) -> Any:
         return self.xp.cat(parts, -1)
+
+    def concat0(self, parts: list[Any]) -> Any:
+        return self.xp.cat(parts, 0)
 
 
 def backend_for(device: Any) -> Backend:

@@ -40,6 +40,9 @@ LAMBDA_0 = 1e-12
 #: limit it cannot leave: a fresh start is cheaper than waiting out ``max_iter``).
 STALL_EVERY = 5
 STALL_RATIO = 0.5
+#: Rows of ``R* R^T`` flattened (3 i + j) whose difference is twice the rotation's axis part.
+_SKEW_PLUS = [7, 2, 3]
+_SKEW_MINUS = [5, 6, 1]
 
 
 def _copy(x: Any) -> Any:
@@ -136,17 +139,18 @@ class Solver:
         M, J = self.robot.pose_and_jacobian(q, batch_last=True)
         T = self.targets[..., self.bk.index(target)]
         dp = T[3] - M[3]
-        pos = xp.sqrt(dp[0] * dp[0] + dp[1] * dp[1] + dp[2] * dp[2])
+        d2 = dp * dp
+        pos = xp.sqrt(d2[0] + d2[1] + d2[2])
         R = T[0][:, None] * M[0][None] + T[1][:, None] * M[1][None]
         R += T[2][:, None] * M[2][None]  # R* R^T (3, 3, B)
-        wx = 0.5 * (R[2, 1] - R[1, 2])
-        wy = 0.5 * (R[0, 2] - R[2, 0])
-        wz = 0.5 * (R[1, 0] - R[0, 1])
+        Rf = R.reshape(9, -1)  # entry (i, j) at 3 i + j
+        w = 0.5 * (Rf[_SKEW_PLUS] - Rf[_SKEW_MINUS])  # (R21 - R12, R02 - R20, R10 - R01) / 2
         c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
-        sn = xp.sqrt(wx * wx + wy * wy + wz * wz)
+        w2 = w * w
+        sn = xp.sqrt(w2[0] + w2[1] + w2[2])
         rot = xp.arctan2(sn, c)
         f = xp.where(sn > 1e-300, rot / self.bk.floor(sn, 1e-300), 1.0)
-        e = xp.stack([dp[0] * self.w, dp[1] * self.w, dp[2] * self.w, wx * f, wy * f, wz * f])
+        e = self.bk.concat0([dp * self.w, w * f])
         J[:3] *= self.w
         E = _half_sq(e)
         return M, J, e, E, pos, rot
@@ -167,9 +171,7 @@ class Solver:
         """One damped step for every row; rejected steps keep the row's point."""
         bk, xp = self.bk, self.bk.xp
         J, e, q = s.J, s.e, s.q
-        g = J[0] * e[0]
-        for r in range(1, 6):
-            g += J[r] * e[r]  # (n, B): J^T e, the descent direction
+        g = _sum_rows(J * e[:, None])  # (n, B): J^T e, the descent direction
         at_lo = q <= self.lower
         at_hi = q >= self.upper
         free = ~((at_lo & (g < 0)) | (at_hi & (g > 0)))
@@ -182,9 +184,7 @@ class Solver:
             d = bk.arange(6)
             A[d, d] += lam
             y = _cholesky_solve(A, e)
-            dq = Jm[0] * y[0]
-            for r in range(1, 6):
-                dq += Jm[r] * y[r]
+            dq = _sum_rows(Jm * y[:, None])
         else:
             A = Jm[0][:, None] * Jm[0][None]
             for r in range(1, 6):
@@ -212,7 +212,16 @@ class Solver:
 
 def _half_sq(e: np.ndarray) -> np.ndarray:
     """``|e|^2 / 2`` per row, summed in a fixed order."""
-    E = e[0] * e[0]
-    for r in range(1, e.shape[0]):
-        E = E + e[r] * e[r]
+    e2 = e * e
+    E = e2[0] + e2[1]
+    for r in range(2, e.shape[0]):
+        E += e2[r]
     return 0.5 * E
+
+
+def _sum_rows(P: Any) -> Any:
+    """``P[0] + P[1] + ...`` over the first axis, in that order (a fresh array)."""
+    out = P[0] + P[1]
+    for r in range(2, P.shape[0]):
+        out += P[r]
+    return out
