@@ -25,6 +25,9 @@ __all__ = ["solve"]
 ROW_BUDGET = 1024
 MAX_LANES = 64
 FIRST_LANES = 16  # a target's lanes then grow with the attempts it has used
+#: A target's free lanes are refilled once no more than ``REFILL`` of them still run (one
+#: start-up pass over the chain for several new attempts instead of one for each).
+REFILL = 0.5
 
 #: A target's first ``CENTRAL_ATTEMPTS`` random starts are drawn uniformly from the central
 #: ``CENTRAL_WIDTH`` of every joint's range (the rest from the whole box): from near the
@@ -204,6 +207,7 @@ def solve(
         cap = max(1, min(MAX_LANES, ROW_BUDGET // n_open))
         lanes = np.maximum(S, np.minimum(cap, np.maximum(FIRST_LANES, next_a)))
         want = np.where(settled, 0, np.minimum(lanes - running, A - next_a))
+        want[running > REFILL * lanes] = 0  # refill a target's lanes in bulk
         want = np.maximum(want, 0)
         if not want.any():
             return
