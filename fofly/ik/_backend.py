@@ -44,6 +44,12 @@ class Backend:
     def copy(self, x: Any) -> Any:
         return x.copy()
 
+    def sqrt(self, x: Any) -> Any:
+        return np.sqrt(x)
+
+    def arctan2(self, y: Any, x: Any) -> Any:
+        return np.arctan2(y, x)
+
     def zeros_like(self, x: Any) -> Any:
         return np.zeros_like(x)
 
@@ -62,6 +68,7 @@ class TorchBackend(Backend):
 
         self.xp = torch
         self.device = device
+        self._cpu = torch.device(device).type == "cpu"
 
     def asarray(self, a: Any) -> Any:
         return self.xp.as_tensor(np.array(a, dtype=np.float64), device=self.device)
@@ -86,6 +93,19 @@ class TorchBackend(Backend):
 
     def copy(self, x: Any) -> Any:
         return x.clone()
+
+    # torch's CPU kernels take a vectorised route for most of a tensor and a scalar one for
+    # its tail, and their sqrt / atan2 differ in the last bit: a row's bits would depend on
+    # its place in the batch.  On the CPU these two run in numpy (zero-copy), elementwise.
+    def sqrt(self, x: Any) -> Any:
+        if self._cpu:
+            return self.xp.from_numpy(np.sqrt(x.numpy()))
+        return self.xp.sqrt(x)
+
+    def arctan2(self, y: Any, x: Any) -> Any:
+        if self._cpu:
+            return self.xp.from_numpy(np.arctan2(y.numpy(), x.numpy()))
+        return self.xp.arctan2(y, x)
 
     def zeros_like(self, x: Any) -> Any:
         return self.xp.zeros_like(x)

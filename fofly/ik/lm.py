@@ -49,16 +49,16 @@ def _copy(x: Any) -> Any:
     return x.copy() if isinstance(x, np.ndarray) else x.clone()
 
 
-def _cholesky_solve(A: Any, b: Any) -> Any:
+def _cholesky_solve(A: Any, b: Any, sqrt: Any = None) -> Any:
     """Solve ``A x = b`` for SPD ``A`` (m, m, B) and ``b`` (m, B), row by row elementwise
-    (numpy or torch)."""
+    (numpy or torch; ``sqrt`` the backend's, else ``** 0.5``)."""
     m = A.shape[0]
     L = A * 0.0
     for j in range(m):
         s = _copy(A[j:, j])
         for k in range(j):
             s -= L[j:, k] * L[j, k]
-        d = s[0] ** 0.5
+        d = s[0] ** 0.5 if sqrt is None else sqrt(s[0])
         L[j, j] = d
         if j + 1 < m:
             L[j + 1 :, j] = s[1:] / d
@@ -140,15 +140,15 @@ class Solver:
         T = self.targets[..., self.bk.index(target)]
         dp = T[3] - M[3]
         d2 = dp * dp
-        pos = xp.sqrt(d2[0] + d2[1] + d2[2])
+        pos = self.bk.sqrt(d2[0] + d2[1] + d2[2])
         R = T[0][:, None] * M[0][None] + T[1][:, None] * M[1][None]
         R += T[2][:, None] * M[2][None]  # R* R^T (3, 3, B)
         Rf = R.reshape(9, -1)  # entry (i, j) at 3 i + j
         w = 0.5 * (Rf[_SKEW_PLUS] - Rf[_SKEW_MINUS])  # (R21 - R12, R02 - R20, R10 - R01) / 2
         c = 0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0)
         w2 = w * w
-        sn = xp.sqrt(w2[0] + w2[1] + w2[2])
-        rot = xp.arctan2(sn, c)
+        sn = self.bk.sqrt(w2[0] + w2[1] + w2[2])
+        rot = self.bk.arctan2(sn, c)
         f = xp.where(sn > 1e-300, rot / self.bk.floor(sn, 1e-300), 1.0)
         e = self.bk.concat0([dp * self.w, w * f])
         J[:3] *= self.w
@@ -183,7 +183,7 @@ class Solver:
                 A += Jm[:, None, i] * Jm[None, :, i]
             d = bk.arange(6)
             A[d, d] += lam
-            y = _cholesky_solve(A, e)
+            y = _cholesky_solve(A, e, bk.sqrt)
             dq = _sum_rows(Jm * y[:, None])
         else:
             A = Jm[0][:, None] * Jm[0][None]
@@ -191,7 +191,7 @@ class Solver:
                 A += Jm[r][:, None] * Jm[r][None]
             d = bk.arange(self.n)
             A[d, d] += lam
-            dq = _cholesky_solve(A, g * free)
+            dq = _cholesky_solve(A, g * free, bk.sqrt)
         qn = bk.clip(q + dq, self.lower, self.upper)
         M, Jn, en, En, pos, rot = self.evaluate(qn, s.target)
         ok = En < s.E
