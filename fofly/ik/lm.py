@@ -31,14 +31,14 @@ from ._backend import Backend
 
 __all__ = ["LMState", "Solver", "stalled"]
 
-MU_START = 1.0
+MU_START = 0.3
 MU_MIN = 1e-6
 MU_MAX = 1e8  # a row whose damping grows past this is stuck: it fails
 LAMBDA_0 = 1e-12
 #: Every ``STALL_EVERY`` iterations a row must have cut its cost ``E`` to below
 #: ``STALL_RATIO`` times the cost at the previous check, or it stops (a local minimum or a
 #: limit it cannot leave: a fresh start is cheaper than waiting out ``max_iter``).
-STALL_EVERY = 5
+STALL_EVERY = 4
 STALL_RATIO = 0.5
 #: Rows of ``R* R^T`` flattened (3 i + j) whose difference is twice the rotation's axis part.
 _SKEW_PLUS = [7, 2, 3]
