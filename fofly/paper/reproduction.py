@@ -493,6 +493,10 @@ def _timing(records: list[RunRecord]) -> str:
     return _md(rows, ["compute time (s)", *[a.label for a in algos], "total"])
 
 
+#: The paper's table each kind of report section is laid out like (the section headings).
+_LAYOUTS = {"function": "Table 3 layout", "shifted": "Table 3 layout", "ik": "Tables 4-6 layout"}
+
+
 def _sections_md(
     sections: list[Section],
     path: Path,
@@ -505,7 +509,7 @@ def _sections_md(
     md: list[str] = []
     written: list[Path] = []
     for sec in sections:
-        md += [f"## {sec.title}", ""]
+        md += [f"## {_LAYOUTS.get(sec.kind, 'Results')}: {sec.title}", ""]
         md += [t.markdown() for t in sec.tables]
         if not figures:
             continue
