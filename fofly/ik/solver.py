@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from .._arrays import is_torch
 from ..errors import ArgumentTypeError, ArgumentValueError, check_int, check_real
 from ..robots.targets import check_target
 from ._backend import backend_for
@@ -38,15 +39,11 @@ CENTRAL_WIDTH = 0.2
 CENTRAL_LOW = (1.0 - CENTRAL_WIDTH) / 2.0
 
 
-def _is_torch(x: Any) -> bool:
-    return type(x).__module__.startswith("torch")
-
-
 def _joints_arg(x: Any, name: str, K: int, n: int, single: bool) -> np.ndarray | None:
     """``x`` as (K, n) float64 (one vector broadcast to every target), or None."""
     if x is None:
         return None
-    if _is_torch(x):
+    if is_torch(x):
         x = x.detach().cpu().numpy()
     try:
         a = np.array(x, dtype=np.float64)
@@ -154,7 +151,7 @@ def solve(
     from ..robots import resolve
 
     robot = resolve(robot)
-    torch_device = targets.device if _is_torch(targets) else None
+    torch_device = targets.device if is_torch(targets) else None
     T = check_target(targets, name="targets")
     single = T.ndim == 2
     T = T.reshape(-1, 4, 4)
