@@ -60,6 +60,8 @@ FACTOR = 10.0
 #: How the document is regenerated.
 COMMANDS = (
     "fofly bench --preset paper -o results/paper.jsonl   # Tables 3, 4 + shifted",
+    "fofly bench --preset shifted -a nevergrad --runs 5 -o results/paper.jsonl"
+    "   # nevergrad: 5 runs (~30 s each)",
     "fofly report results/paper.jsonl --reproduction REPRODUCTION.md",
 )
 
