@@ -18,7 +18,7 @@ from . import algorithms, envs, errors
 from .envs import Problem, make
 from .errors import FoflyError, UnknownNameError
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "FoflyError",

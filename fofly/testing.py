@@ -71,7 +71,15 @@ def _resolve(algorithm: Any) -> type:
     if isinstance(algorithm, str):
         from . import algorithms
 
-        return algorithms.get(algorithm)
+        cls = algorithms.get(algorithm)
+        if getattr(cls, "name", None) != algorithm.lower():
+            _fail(
+                algorithm,
+                f"the class's name {getattr(cls, 'name', None)!r} is not its registry name "
+                f"{algorithm.lower()!r}: checkpoints record the class's name, so "
+                "Algorithm.load could not find it (set name to the entry point's name)",
+            )
+        return cls
     if isinstance(algorithm, type) and issubclass(algorithm, Algorithm):
         return algorithm
     raise TypeError(

@@ -57,9 +57,11 @@ def get(name: str) -> type:
     return REGISTRY.load(name)
 
 
-def make(name: str, problem: Any = None, **kwargs: Any) -> Any:
-    """Build algorithm ``name`` on ``problem`` (an env, or pass ``bounds=``) with ``kwargs``."""
-    return get(name)(problem, **kwargs)
+def make(name: str | type[Algorithm], problem: Any = None, **kwargs: Any) -> Algorithm:
+    """Build algorithm ``name`` (a registry name, or an :class:`Algorithm` subclass) on
+    ``problem`` (an env, or pass ``bounds=``) with ``kwargs``."""
+    cls = name if isinstance(name, type) and issubclass(name, Algorithm) else get(name)
+    return cls(problem, **kwargs)
 
 
 def register(name: str, cls: type, *, replace: bool = False) -> None:

@@ -61,7 +61,7 @@ from typing import Any, ClassVar
 import numpy as np
 
 from .._seeding import Seed, run_generators
-from ..errors import ArgumentTypeError, ArgumentValueError, FoflyError
+from ..errors import ArgumentTypeError, ArgumentValueError, FoflyError, UnknownNameError
 
 __all__ = ["Algorithm", "CheckpointError", "StateField", "resolve_bounds"]
 
@@ -770,7 +770,14 @@ class Algorithm:
             if cls is Algorithm:
                 from . import get
 
-                target = get(doc["algorithm"])
+                try:
+                    target = get(doc["algorithm"])
+                except UnknownNameError as exc:
+                    raise CheckpointError(
+                        f"{str(path)!r} holds algorithm {doc['algorithm']!r}, which is not "
+                        f"registered ({exc}); load it with its class, TheClass.load(path), or "
+                        "give the class the name it is registered under"
+                    ) from None
             elif (cls.name or cls.__name__) != doc["algorithm"]:
                 raise CheckpointError(f"{str(path)!r} holds {doc['algorithm']!r}, not {cls.name!r}")
             params = _from_json(doc["params"], members)

@@ -2,7 +2,7 @@
 
 Format (version 1)::
 
-    {"format": "fofly-bench-results", "version": 1, "fofly": "0.1.0"}      <- header line
+    {"format": "fofly-bench-results", "version": 1, "fofly": "0.2.0"}      <- header line
     {"algorithm": "foa", "hyper": {}, "problem": {"id": ..., "kwargs": {...}},
      "pop_size": 60, "max_iter": 1000, "seed": 3, "best_f": ..., "best_x": [...],
      "nfev": 60060, "nit": 1000, "optimum": 0.0, "wall_s": ..., "batch": 50,

@@ -231,3 +231,24 @@ _BUILTINS = [n for n, i in fofly.algorithms.available().items() if i.dist == "fo
 def test_every_builtin_is_batch_invariant_on_the_yumi_ik(name):
     # the YuMi IK's FK kernel was BLAS-dependent once (issue 10 item 3); rows are now fixed-order
     check_algorithm(name, problem=fofly.make("YuMiIK"))
+
+
+def test_a_class_registered_under_another_name_is_caught_and_its_checkpoint_load_is_clear(
+    tmp_path,
+):
+    fofly.algorithms.register("uniform-search", Uniform)  # Uniform.name is "uniform"
+    try:
+        with pytest.raises(AssertionError, match="'uniform' is not its registry name"):
+            check_algorithm("uniform-search")
+        algo = fofly.algorithms.make("uniform-search", CheckProblem(), max_iter=3, seed=0)
+        path = algo.save(tmp_path / "u.npz")
+        with pytest.raises(ValueError, match="holds algorithm 'uniform', which is not registered"):
+            Algorithm.load(path)
+        assert Uniform.load(path).nit == algo.nit  # the class itself still loads it
+    finally:
+        fofly.algorithms.unregister("uniform-search")
+
+
+def test_make_takes_a_class_as_well_as_a_name():
+    algo = fofly.algorithms.make(Uniform, CheckProblem(), max_iter=3, seed=0)
+    assert type(algo) is Uniform and algo.max_iter == 3
