@@ -7,6 +7,7 @@ import tomllib
 from pathlib import Path
 
 import pytest
+from helpers.plugins import install_metadata
 from helpers.toy import registered
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -22,19 +23,6 @@ def _refresh_registries() -> None:
     except ImportError:
         return
     REGISTRY.refresh()
-
-
-def install_metadata(site: Path, name: str, version: str, entry_points: dict) -> None:
-    """Write a minimal ``*.dist-info`` (METADATA + entry_points.txt) into ``site``."""
-    info = site / f"{name.replace('-', '_')}-{version}.dist-info"
-    info.mkdir(parents=True)
-    (info / "METADATA").write_text(f"Metadata-Version: 2.1\nName: {name}\nVersion: {version}\n")
-    lines = []
-    for group, eps in entry_points.items():
-        lines.append(f"[{group}]")
-        lines += [f"{k} = {v}" for k, v in eps.items()]
-        lines.append("")
-    (info / "entry_points.txt").write_text("\n".join(lines))
 
 
 @pytest.fixture

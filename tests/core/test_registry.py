@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 import sys
-import textwrap
 import warnings
 
 import pytest
-from conftest import install_metadata
+from helpers.plugins import install_metadata, write_module
 
 import fofly
 from fofly.registry import (
@@ -19,10 +18,6 @@ from fofly.registry import (
 
 BUILTINS = {"foa", "lgms-foa", "ae-lgms-foa", "ifoa", "sfoa", "hmfoa", "scipy-de"}
 GROUP = "fofly.algorithms"
-
-
-def _module(site, name, body):
-    (site / f"{name}.py").write_text(textwrap.dedent(body))
 
 
 GOOD = """
@@ -47,7 +42,7 @@ def test_builtins_are_declared_in_fofly_metadata():
 
 def test_available_reads_metadata_without_importing(fake_site):
     install_metadata(fake_site, "lazy-dist", "1.0", {GROUP: {"lazy": "lazy_mod_x:Lazy"}})
-    _module(fake_site, "lazy_mod_x", "raise RuntimeError('imported!')\n")
+    write_module(fake_site, "lazy_mod_x", "raise RuntimeError('imported!')\n")
     info = fofly.algorithms.available()["lazy"]
     assert (info.dist, info.value, info.status) == ("lazy-dist", "lazy_mod_x:Lazy", "available")
     assert "lazy_mod_x" not in sys.modules
@@ -55,7 +50,7 @@ def test_available_reads_metadata_without_importing(fake_site):
 
 def test_make_builds_a_plugin_by_name(fake_site):
     install_metadata(fake_site, "good-dist", "1.0", {GROUP: {"good": "good_mod_x:Good"}})
-    _module(fake_site, "good_mod_x", GOOD)
+    write_module(fake_site, "good_mod_x", GOOD)
     algo = fofly.algorithms.make("good", fofly.make("Sphere", dim=3), pop_size=4, max_iter=2)
     assert type(algo).__name__ == "Good"
     assert fofly.algorithms.available()["good"].status == "loaded"
@@ -101,8 +96,8 @@ def test_a_broken_plugin_warns_shows_as_broken_and_the_rest_keep_working(fake_si
         "0.1",
         {GROUP: {"broken": "broken_mod_x:Broken", "good": "good_mod_y:Good"}},
     )
-    _module(fake_site, "broken_mod_x", "import no_such_module_anywhere\n")
-    _module(fake_site, "good_mod_y", GOOD)
+    write_module(fake_site, "broken_mod_x", "import no_such_module_anywhere\n")
+    write_module(fake_site, "good_mod_y", GOOD)
     with pytest.warns(RuntimeWarning, match="'broken' from broken-dist .* failed to import"):
         with pytest.raises(PluginLoadError, match="ModuleNotFoundError"):
             fofly.algorithms.get("broken")
@@ -119,7 +114,7 @@ def test_a_broken_plugin_warns_shows_as_broken_and_the_rest_keep_working(fake_si
 
 def test_the_environment_variable_switches_plugin_autoloading_off(fake_site, monkeypatch):
     install_metadata(fake_site, "good-dist", "1.0", {GROUP: {"good": "good_mod_z:Good"}})
-    _module(fake_site, "good_mod_z", GOOD)
+    write_module(fake_site, "good_mod_z", GOOD)
     assert "good" in fofly.algorithms.available()
     monkeypatch.setenv(DISABLE_AUTOLOAD_ENV, "1")
     fofly.algorithms.REGISTRY.refresh()

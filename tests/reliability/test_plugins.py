@@ -4,12 +4,11 @@ third-party distribution offering the same name."""
 
 from __future__ import annotations
 
-import textwrap
 import warnings
 from typing import ClassVar
 
 import pytest
-from conftest import install_metadata
+from helpers.plugins import install_metadata, write_module
 
 import fofly
 import fofly.robots as robots
@@ -21,10 +20,6 @@ from fofly.registry import PluginError, PluginLoadError, PluginTypeError
 
 ALGOS = "fofly.algorithms"
 ROBOTS = "fofly.robots"
-
-
-def _module(site, name, body):
-    (site / f"{name}.py").write_text(textwrap.dedent(body))
 
 
 NOT_ALGORITHMS = """
@@ -50,7 +45,7 @@ class TestTypeChecked:
     )
     def test_an_entry_point_that_is_no_algorithm_is_not_made(self, fake_site, attr, shown):
         install_metadata(fake_site, "hostile", "1.0", {ALGOS: {"bad": f"hostile_algos:{attr}"}})
-        _module(fake_site, "hostile_algos", NOT_ALGORITHMS)
+        write_module(fake_site, "hostile_algos", NOT_ALGORITHMS)
         problem = fofly.make("Sphere", dim=2)
         with pytest.warns(RuntimeWarning, match="'bad' from hostile"):
             with pytest.raises(PluginTypeError) as err:
@@ -66,7 +61,7 @@ class TestTypeChecked:
 
     def test_check_grid_refuses_a_function_returning_42(self, fake_site):
         install_metadata(fake_site, "hostile", "1.0", {ALGOS: {"bad": "hostile_algos2:forty_two"}})
-        _module(fake_site, "hostile_algos2", NOT_ALGORITHMS)
+        write_module(fake_site, "hostile_algos2", NOT_ALGORITHMS)
         grid = build_grid(["bad"], ["Sphere"], runs=1, max_iter=1, pop_size=4, dim=2)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
@@ -88,7 +83,7 @@ class TestTypeChecked:
             "1.0",
             {ROBOTS: {"number": "hostile_arms:NUMBER", "factory": "hostile_arms:factory"}},
         )
-        _module(fake_site, "hostile_arms", "NUMBER = 42\ndef factory():\n    return 42\n")
+        write_module(fake_site, "hostile_arms", "NUMBER = 42\ndef factory():\n    return 42\n")
         with pytest.warns(RuntimeWarning, match="'number' from hostile-arms"):
             with pytest.raises(PluginTypeError, match=r"int 42, not what the group fofly\.robots"):
                 robots.make("number")
@@ -102,7 +97,7 @@ class TestImportIsolated:
     @pytest.mark.parametrize("raised", ["SystemExit(3)", "SystemExit('bye')", "GeneratorExit()"])
     def test_a_base_exception_at_import_marks_the_plugin_broken(self, fake_site, raised):
         install_metadata(fake_site, "exits", "1.0", {ALGOS: {"exits": "exiting_mod:Algo"}})
-        _module(fake_site, "exiting_mod", f"raise {raised}\n")
+        write_module(fake_site, "exiting_mod", f"raise {raised}\n")
         name = raised.split("(")[0]
         with pytest.warns(RuntimeWarning, match=f"'exits' from exits .* failed to import: {name}"):
             with pytest.raises(PluginLoadError, match=name):
@@ -116,7 +111,7 @@ class TestImportIsolated:
 
     def test_keyboard_interrupt_at_import_is_not_swallowed(self, fake_site):
         install_metadata(fake_site, "ctrlc", "1.0", {ALGOS: {"ctrlc": "ctrlc_mod:Algo"}})
-        _module(fake_site, "ctrlc_mod", "raise KeyboardInterrupt\n")
+        write_module(fake_site, "ctrlc_mod", "raise KeyboardInterrupt\n")
         with pytest.raises(KeyboardInterrupt):
             fofly.algorithms.get("ctrlc")
 
@@ -124,7 +119,7 @@ class TestImportIsolated:
         self, fake_site, tmp_path, capsys
     ):
         install_metadata(fake_site, "exits", "1.0", {ALGOS: {"exits": "exiting_mod2:Algo"}})
-        _module(fake_site, "exiting_mod2", "import sys\nsys.exit(0)\n")
+        write_module(fake_site, "exiting_mod2", "import sys\nsys.exit(0)\n")
         out = tmp_path / "r.jsonl"
         argv = ["bench", "-a", "exits", "-p", "Sphere:dim=2", "--runs", "1", "--max-iter", "1"]
         with warnings.catch_warnings():
@@ -142,7 +137,7 @@ class TestBuiltinsWin:
 
     def test_a_same_named_plugin_does_not_disable_the_builtin(self, fake_site):
         install_metadata(fake_site, "shadow-dist", "1.0", self.SHADOW)
-        _module(fake_site, "shadow_mod", "raise RuntimeError('the shadow was imported')\n")
+        write_module(fake_site, "shadow_mod", "raise RuntimeError('the shadow was imported')\n")
         with pytest.warns(RuntimeWarning) as caught:
             infos = fofly.algorithms.available()
         messages = [str(w.message) for w in caught]
