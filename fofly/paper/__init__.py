@@ -13,38 +13,7 @@ other), :mod:`.reproduction` (REPRODUCTION.md from its template) and :mod:`.demo
 
 from __future__ import annotations
 
-from ..data.shi2020 import (
-    ALGORITHMS,
-    CORRECTIONS,
-    IK_LAMBDA,
-    IK_SUCCESS_THRESHOLD,
-    IK_TARGET,
-    REGISTRY_NAMES,
-    SETTINGS,
-    TABLE2_SEARCH_SPACE,
-    TABLE3,
-    TABLE4,
-    TABLE5,
-    TABLE6,
-    TABLE6_ENTRIES,
-    YUMI_LEFT_DH,
-    YUMI_LEFT_DH_COLUMNS,
-)
+from ..data import shi2020
+from ..data.shi2020 import *  # noqa: F403  (the paper's data, re-exported)
 
-__all__ = [
-    "ALGORITHMS",
-    "CORRECTIONS",
-    "IK_LAMBDA",
-    "IK_SUCCESS_THRESHOLD",
-    "IK_TARGET",
-    "REGISTRY_NAMES",
-    "SETTINGS",
-    "TABLE2_SEARCH_SPACE",
-    "TABLE3",
-    "TABLE4",
-    "TABLE5",
-    "TABLE6",
-    "TABLE6_ENTRIES",
-    "YUMI_LEFT_DH",
-    "YUMI_LEFT_DH_COLUMNS",
-]
+__all__ = list(shi2020.__all__)

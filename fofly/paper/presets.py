@@ -43,6 +43,12 @@ ORDER = (*REGISTRY_NAMES, "scipy-de", *OPTIONAL_BASELINES)
 _FUNCTIONS = tuple(sorted(FUNCTIONS, key=lambda name: int(FUNCTIONS[name].key[1:])))
 _B, _IK = SETTINGS["benchmarks"], SETTINGS["ik"]
 
+
+def _settings(section: dict) -> dict:
+    """A preset's run settings from one section of the paper's Section 4.1 settings."""
+    return {k: section[k] for k in ("pop_size", "max_iter", "runs", "dim")}
+
+
 TABLE3 = Preset(
     name="table3",
     description=(
@@ -51,10 +57,7 @@ TABLE3 = Preset(
     ),
     problems=_FUNCTIONS,
     algorithms=ALGORITHMS,
-    pop_size=_B["pop_size"],
-    max_iter=_B["max_iter"],
-    runs=_B["runs"],
-    dim=_B["dim"],
+    **_settings(_B),
 )
 TABLE4 = Preset(
     name="table4",
@@ -64,10 +67,7 @@ TABLE4 = Preset(
     ),
     problems=("YuMiIK",),
     algorithms=ALGORITHMS,
-    pop_size=_IK["pop_size"],
-    max_iter=_IK["max_iter"],
-    runs=_IK["runs"],
-    dim=_IK["dim"],
+    **_settings(_IK),
 )
 SHIFTED = Preset(
     name="shifted",
@@ -75,10 +75,7 @@ SHIFTED = Preset(
     problems=tuple(f"Shifted{name}" for name in _FUNCTIONS),
     algorithms=ALGORITHMS,
     optional=OPTIONAL_BASELINES,
-    pop_size=_B["pop_size"],
-    max_iter=_B["max_iter"],
-    runs=_B["runs"],
-    dim=_B["dim"],
+    **_settings(_B),
 )
 PAPER = Preset(
     name="paper",
