@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 
-__all__ = ["UsageError", "floor", "int_at_least", "nonneg_int", "positive_int", "threshold"]
+__all__ = ["UsageError", "int_at_least", "nonneg_int", "positive_int", "positive_real", "threshold"]
 
 
 class UsageError(Exception):
@@ -42,7 +42,8 @@ def threshold(text: str) -> float:
     return v
 
 
-def floor(text: str) -> float:
+def positive_real(text: str) -> float:
+    """An argparse type: a positive finite number (a floor, a tolerance, a multiplier)."""
     try:
         v = float(text)
     except ValueError:

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from .args import UsageError, floor, nonneg_int, positive_int
+from .args import UsageError, nonneg_int, positive_int, positive_real
 
 __all__ = ["add_parser", "pose_from_xyz", "read_targets"]
 
@@ -373,10 +373,6 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     return 0
 
 
-def _tol(text: str) -> float:
-    return floor(text)
-
-
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "ik",
@@ -445,13 +441,17 @@ def add_parser(sub) -> None:
         "--num-solutions", type=positive_int, metavar="S", help="up to S distinct solutions"
     )
     s.add_argument(
-        "--min-distance", type=_tol, metavar="RAD", help="between solutions, rad (L-inf)"
+        "--min-distance", type=positive_real, metavar="RAD", help="between solutions, rad (L-inf)"
     )
-    s.add_argument("--pos-tol", type=_tol, metavar="TOL", help="position tolerance, robot's unit")
-    s.add_argument("--rot-tol", type=_tol, metavar="RAD", help="orientation tolerance, rad")
+    s.add_argument(
+        "--pos-tol", type=positive_real, metavar="TOL", help="position tolerance, robot's unit"
+    )
+    s.add_argument(
+        "--rot-tol", type=positive_real, metavar="RAD", help="orientation tolerance, rad"
+    )
     s.add_argument("--max-iter", type=positive_int, metavar="N", help="iterations per restart")
     s.add_argument("--restarts", type=positive_int, metavar="N", help="random restarts per target")
-    s.add_argument("--time-limit", type=_tol, metavar="SEC", help="seconds")
+    s.add_argument("--time-limit", type=positive_real, metavar="SEC", help="seconds")
     s.add_argument("--seed", type=nonneg_int, default=0, metavar="N", help="solver seed (0)")
     s.add_argument("--global-stage", metavar="ALGO", help="a fofly algorithm, e.g. hmfoa")
     s.add_argument("--nearest", metavar="Q", help="order solutions by distance to Q (n numbers)")

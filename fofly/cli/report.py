@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from .args import floor, threshold
+from .args import positive_real, threshold
 
 REFERENCES = ("paper", "none")
 
@@ -113,7 +113,7 @@ def add_parser(sub) -> None:
     )
     p.add_argument(
         "--plot-floor",
-        type=floor,
+        type=positive_real,
         default=None,
         help="draw values below this at it in the log plots (default 2.2e-308)",
     )

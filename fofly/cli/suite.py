@@ -6,17 +6,7 @@ import argparse
 import os
 import sys
 
-from .args import UsageError, positive_int
-
-
-def _positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        v = float("nan")
-    if not v > 0 or v == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a positive number such as 10, got {text!r}")
-    return v
+from .args import UsageError, positive_int, positive_real
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -40,7 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     g.add_argument(
         "--budget-multiplier",
-        type=_positive_float,
+        type=positive_real,
         default=100.0,
         metavar="K",
         help="evaluations per problem = K x dim (100)",

@@ -98,7 +98,7 @@ def test_a_rerun_gives_the_same_numbers_in_a_fresh_folder(run, tmp_path):
         ([], "give --algorithms for --suite"),
         (["-a", "foa", "--functions", "25"], "function must be a BBOB function 1 .. 24"),
         (["-a", "foa", "--dims", "7"], "dims must be among COCO's (2, 3, 5, 10, 20, 40)"),
-        (["-a", "foa", "--budget-multiplier", "0"], "expected a positive number"),
+        (["-a", "foa", "--budget-multiplier", "0"], "expected a positive finite number"),
         (["-a", "nope"], "unknown algorithm 'nope'"),
     ],
 )
