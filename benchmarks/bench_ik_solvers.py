@@ -128,6 +128,7 @@ def main() -> None:
     ap.add_argument("--pk-targets", type=int, default=None, help="pk on the first N (all)")
     ap.add_argument("--pk-batch", type=int, default=1000, help="pk targets per solve call")
     ap.add_argument("--torch-threads", type=int, default=1, help="torch threads for pk")
+    ap.add_argument("--rounds", type=int, default=3, help="interleaved timing rounds (median)")
     args = ap.parse_args()
     torch.set_num_threads(args.torch_threads)
     n_main, n_hard = (500, 100) if args.quick else (10_000, 1_000)
@@ -140,6 +141,18 @@ def main() -> None:
           f"torch threads {torch.get_num_threads()}")  # fmt: skip
     print("tolerances: tight 1e-5 m / 1e-5 rad, loose 1e-3 m / 1e-2 rad; fofly seed 1, "
           "restarts default, max_iter default")  # fmt: skip
+    t = time.perf_counter()
+    warm = fofly.ik.solve("yumi-left", IK_TARGET, pos_tol=1e-2, seed=0)  # compiles (or loads)
+    print(f"fofly engine {warm.settings['engine']!r} (warm-up {time.perf_counter() - t:.1f} s, "
+          f"excluded); fofly, fofly[array] and rtb timed over {args.rounds} interleaved "
+          "rounds (median); pk and fofly+hmfoa once")  # fmt: skip
+    try:
+        import roboticstoolbox  # noqa: F401
+
+        have_rtb = True
+    except ImportError:
+        have_rtb = False
+        print("roboticstoolbox-python is not installed: pip install -e '.[ik-bench]'")
     for name in sorted(robots.available()):
         arm = robots.make(name)
         rng = np.random.default_rng(0)
@@ -150,12 +163,28 @@ def main() -> None:
         tight = (_tols(arm, 1e-5), 1e-5)
         loose = (_tols(arm, 1e-3), 1e-2)
         print(f"\n== {name} ({arm.dof} joints, {arm.length_unit}) ==")
-        print(f"{'set':<8} {'solver':<18} {'ok 1e-5':>8} {'ok 1e-3':>8} {'viol':>5} "
+        print(f"{'set':<8} {'solver':<22} {'ok 1e-5':>8} {'ok 1e-3':>8} {'viol':>5} "
               f"{'targets/s':>10}")  # fmt: skip
         for sname, T in sets.items():
-            rows = []
-            q, dt, _ = run_fofly(arm, T, tight)
-            rows.append(("fofly", *_score(arm, q, T, tight, loose), len(T) / dt))
+            contenders = [
+                ("fofly", lambda T=T, a=arm, t=tight: run_fofly(a, T, t)[:2]),
+                (
+                    "fofly[array]",
+                    lambda T=T, a=arm, t=tight: run_fofly(a, T, t, engine="array")[:2],
+                ),
+                ("rtb ik_LM", lambda T=T, a=arm, t=tight: run_rtb(a, T, t)),
+            ]
+            if not have_rtb:
+                contenders.pop()
+            times = {name: [] for name, _ in contenders}
+            answers = {}
+            for _ in range(args.rounds):  # interleaved rounds; the median is quoted
+                for name, fn in contenders:
+                    q, dt = fn()
+                    times[name].append(dt)
+                    answers[name] = q
+            rows = [(name, *_score(arm, answers[name], T, tight, loose),
+                     len(T) / float(np.median(times[name]))) for name, _ in contenders]  # fmt: skip
             if sname == "hard":
                 Th = T[: min(len(T), 200)]
                 q, dt, _ = run_fofly(
@@ -164,22 +193,25 @@ def main() -> None:
                 )  # fmt: skip
                 rows.append((f"fofly+hmfoa[{len(Th)}]", *_score(arm, q, Th, tight, loose),
                              len(Th) / dt))  # fmt: skip
-            try:
-                q, dt = run_rtb(arm, T, tight)
-                rows.append(("rtb ik_LM", *_score(arm, q, T, tight, loose), len(T) / dt))
-            except Exception as exc:
-                print(f"  rtb failed: {exc!r}")
             Tp = T[:n_pk]
             q, dt = run_pk(arm, Tp, tight, args.pk_batch)
             rows.append((f"pk PseudoInverseIK[{len(Tp)}]", *_score(arm, q, Tp, tight, loose),
                          len(Tp) / dt))  # fmt: skip
             for r in rows:
-                print(f"{sname:<8} {r[0]:<18} {r[1]:>8.2%} {r[2]:>8.2%} {r[3]:>5d} {r[4]:>10.0f}")
+                print(f"{sname:<8} {r[0]:<22} {r[1]:>8.2%} {r[2]:>8.2%} {r[3]:>5d} {r[4]:>10.0f}")
+            base = dict((r[0], r[4]) for r in rows)
+            ratios = [f"x{base['fofly'] / v:.1f} {k}" for k, v in base.items() if k != "fofly"]
+            print(f"{sname:<8} fofly throughput: " + ", ".join(ratios))
         T = sets["uniform"]
         med, p99 = _latency(
             lambda t, a=arm, p=tight[0]: fofly.ik.solve(a, t, pos_tol=p, seed=1), T, n_lat
         )
         print(f"fofly one target: median {med:.2f} ms, p99 {p99:.2f} ms")
+        med, p99 = _latency(
+            lambda t, a=arm, p=tight[0]: fofly.ik.solve(a, t, pos_tol=p, seed=1, engine="array"),
+            T, n_lat,
+        )  # fmt: skip
+        print(f"fofly[array] one target: median {med:.2f} ms, p99 {p99:.2f} ms")
         try:
             ets, scale = _rtb_robot(arm)
             Tm = T.copy()

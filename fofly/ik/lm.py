@@ -23,13 +23,14 @@ whatever else is in the batch, so a target's solutions do not depend on its batc
 
 from __future__ import annotations
 
+import weakref
 from typing import Any
 
 import numpy as np
 
 from ._backend import Backend
 
-__all__ = ["LMState", "Solver", "stalled"]
+__all__ = ["LMState", "Solver", "position_weight", "stalled"]
 
 MU_START = 0.3
 MU_MIN = 1e-6
@@ -105,6 +106,25 @@ class LMState:
         return int(self.q.shape[-1])
 
 
+_WEIGHTS: weakref.WeakKeyDictionary[Any, float] = weakref.WeakKeyDictionary()
+
+
+def position_weight(robot: Any) -> float:
+    """``w = 1 / reach``: the residual's position weight (both parts O(1)); ``reach`` the
+    longest lever arm of a revolute joint at the middle of the box (cached per robot)."""
+    w = _WEIGHTS.get(robot)
+    if w is None:
+        w = _WEIGHTS[robot] = _position_weight(robot)
+    return w
+
+
+def _position_weight(robot: Any) -> float:
+    mid = (np.asarray(robot.lower, np.float64) + np.asarray(robot.upper, np.float64)) / 2.0
+    J = robot.pose_and_jacobian(mid[:, None].copy(), batch_last=True)[1][:, :, 0]
+    arms = np.linalg.norm(J[:3], axis=0)[~robot.prismatic]
+    return 1.0 / (float(arms.max()) if arms.size and arms.max() > 0 else 1.0)
+
+
 def stalled(s: LMState) -> np.ndarray:
     """Rows that failed their progress check this iteration (and advance the checkpoint)."""
     check = (s.it > 0) & (s.it % STALL_EVERY == 0)
@@ -126,11 +146,7 @@ class Solver:
         upper = np.asarray(robot.upper, dtype=np.float64)[:, None]
         self.lower, self.upper = bk.asarray(lower), bk.asarray(upper)
         self.targets = bk.asarray(targets34T)  # (4, 3, K): columns of each target's top rows
-        mid = ((lower + upper) / 2.0).copy()
-        J = robot.pose_and_jacobian(mid, batch_last=True)[1][:, :, 0]
-        arms = np.linalg.norm(J[:3], axis=0)[~robot.prismatic]
-        reach = float(arms.max()) if arms.size and arms.max() > 0 else 1.0
-        self.w = 1.0 / reach  # position weight: both residual parts O(1)
+        self.w = position_weight(robot)
 
     # -- evaluation ------------------------------------------------------------------------
     def evaluate(self, q: np.ndarray, target: np.ndarray) -> tuple[Any, ...]:

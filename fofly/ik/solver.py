@@ -9,34 +9,15 @@ import numpy as np
 
 from .._arrays import is_torch
 from ..errors import ArgumentTypeError, ArgumentValueError, check_int, check_real
+from ..robots.robot import rigid_errors
 from ..robots.targets import check_target
 from ._backend import backend_for
-from .lm import MU_MAX, LMState, Solver, stalled
+from .engine import Job, Outcome, pick_engine
 from .result import IKResult
 from .sampling import streams
-from .selection import CONVERGED, FAILED, PENDING, order_by_distance, select
+from .selection import order_by_distance
 
 __all__ = ["solve"]
-
-#: Attempts of one target run side by side in "lanes" when few targets are left open: at small
-#: batches an iteration costs about the same for 1 row as for dozens, so the last, hardest
-#: targets get up to ``MAX_LANES`` attempts at once (``FIRST_LANES`` first, more as a target
-#: uses up attempts), within about ``ROW_BUDGET`` rows in all.
-#: The solutions do not depend on the lanes (attempt-order selection, fofly.ik.selection).
-ROW_BUDGET = 1024
-MAX_LANES = 64
-FIRST_LANES = 16  # a target's lanes then grow with the attempts it has used
-#: A target's free lanes are refilled once no more than ``REFILL`` of them still run (one
-#: start-up pass over the chain for several new attempts instead of one for each).
-REFILL = 0.5
-
-#: A target's first ``CENTRAL_ATTEMPTS`` random starts are drawn uniformly from the central
-#: ``CENTRAL_WIDTH`` of every joint's range (the rest from the whole box): from near the
-#: middle of the box 73 % of the attempts on uniform YuMi targets converge, against 42 %
-#: from anywhere in it (fewer iterations per solved target); the later starts cover the box.
-CENTRAL_ATTEMPTS = 4
-CENTRAL_WIDTH = 0.2
-CENTRAL_LOW = (1.0 - CENTRAL_WIDTH) / 2.0
 
 
 def _joints_arg(x: Any, name: str, K: int, n: int, single: bool) -> np.ndarray | None:
@@ -73,6 +54,16 @@ def _global_seeds(robot, T, method, options, seed) -> np.ndarray:
     return x, int(np.sum(res.nfev))
 
 
+def _run(job: Job, engine: str, torch_device: Any) -> Outcome:
+    if engine == "numba":
+        from .compiled import run_compiled
+
+        return run_compiled(job)
+    from .array import run_array
+
+    return run_array(job, backend_for(torch_device))
+
+
 def solve(
     robot: Any,
     targets: Any,
@@ -89,6 +80,7 @@ def solve(
     global_options: dict[str, Any] | None = None,
     time_limit: float | None = None,
     seed: Any = None,
+    engine: str = "auto",
 ) -> IKResult:
     """Joint vectors reaching ``targets``: batched Levenberg-Marquardt with random restarts.
 
@@ -132,6 +124,13 @@ def solve(
         sequence of K of them (target ``k`` from ``seed[k]``, as target 0 of a call of its
         own): the same seed gives the same solutions, and a target gets the same solutions
         in any batch (the arithmetic of every row is batch-invariant).
+    engine:
+        ``"auto"`` (default: ``"numba"`` for numpy targets when numba is installed, else
+        ``"array"``), ``"numba"`` (:mod:`fofly.ik.compiled`: compiled, one attempt after
+        another; ``pip install 'fofly[fast]'``) or ``"array"`` (:mod:`fofly.ik.array`: numpy
+        or torch arrays of many attempts).  The same algorithm, starts and selection; the
+        engines' ``arctan2`` may differ in the last bit, so where an attempt's fate hangs
+        on its last bits their solutions may differ (each engine is batch-invariant).
 
     Returns
     -------
@@ -152,6 +151,7 @@ def solve(
 
     robot = resolve(robot)
     torch_device = targets.device if is_torch(targets) else None
+    engine_name = pick_engine(engine, torch_device is not None)
     T = check_target(targets, name="targets")
     single = T.ndim == 2
     T = T.reshape(-1, 4, 4)
@@ -182,108 +182,16 @@ def solve(
     if A == 0:
         raise ArgumentValueError("restarts must be >= 1 when there is no x0 or global stage")
     fixed_q = np.stack(fixed, 1) if fixed else np.zeros((K, 0, n))
-
-    bk = backend_for(torch_device)
-    solver = Solver(robot, np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0)), bk)
-    lo, hi = np.asarray(robot.lower), np.asarray(robot.upper)
-    status = np.zeros((K, A), np.int8)
-    res_q = np.zeros((K, A, n))
-    res_E = np.full((K, A), np.inf)
-    next_a = np.zeros(K, np.int64)
-    running = np.zeros(K, np.int64)
-    settled = np.zeros(K, bool)
-    iters = np.zeros(K, np.int64)
-    evals = np.zeros(K, np.int64)
-    state: LMState | None = None
-    deadline = None if time_limit is None else t_start + time_limit
-    timed_out = False
-
-    def launch() -> None:
-        nonlocal state
-        n_open = max(1, int(np.count_nonzero(~settled)))
-        cap = max(1, min(MAX_LANES, ROW_BUDGET // n_open))
-        lanes = np.maximum(S, np.minimum(cap, np.maximum(FIRST_LANES, next_a)))
-        want = np.where(settled, 0, np.minimum(lanes - running, A - next_a))
-        want[running > REFILL * lanes] = 0  # refill a target's lanes in bulk
-        want = np.maximum(want, 0)
-        if not want.any():
-            return
-        tg = np.repeat(np.arange(K), want)
-        offs = np.arange(tg.size) - np.repeat(np.cumsum(want) - want, want)
-        at = next_a[tg] + offs
-        next_a[:] += want
-        running[:] += want
-        q = np.empty((tg.size, n))
-        isfix = at < F
-        if isfix.any():
-            q[isfix] = fixed_q[tg[isfix], at[isfix]]
-        rnd = ~isfix
-        if rnd.any():
-            a_r = at[rnd] - F
-            u = st.uniform(tg[rnd], a_r, n)
-            inner = (a_r < CENTRAL_ATTEMPTS)[:, None]
-            u = np.where(inner, CENTRAL_LOW + CENTRAL_WIDTH * u, u)
-            q[rnd] = lo + (hi - lo) * u
-        evals[:] += np.bincount(tg, minlength=K)
-        new = solver.start(np.ascontiguousarray(q.T), tg, at)
-        state = new if state is None or state.size == 0 else LMState.concat(state, new)
-
-    launch()
-    while state is not None and state.size:
-        conv = bk.to_numpy((state.pos <= pos_tol) & (state.rot <= rot_tol))
-        runaway = bk.to_numpy(state.mu >= MU_MAX)
-        fail = ~conv & ((state.it >= max_iter) | runaway | stalled(state))
-        dead = settled[state.target]
-        done = conv | fail | dead
-        if done.any():
-            idx = np.flatnonzero(done & ~dead)
-            tg, at = state.target[idx], state.attempt[idx]
-            status[tg, at] = np.where(conv[idx], CONVERGED, FAILED)
-            res_q[tg, at] = bk.to_numpy(state.q[:, bk.index(idx)]).T
-            res_E[tg, at] = bk.to_numpy(state.E[bk.index(idx)])
-            np.subtract.at(running, state.target[done], 1)
-            state = state.take(np.flatnonzero(~done))
-            touched = np.unique(tg)
-            if touched.size:
-                if S == 1:
-                    s_sub = status[touched]
-                    nf = s_sub != FAILED
-                    first = np.where(nf.any(1), nf.argmax(1), A)
-                    hit = np.zeros(touched.size, bool)
-                    ok = first < A
-                    hit[ok] = s_sub[ok, first[ok]] == CONVERGED
-                    settled[touched] = hit | (first >= A)
-                else:
-                    settled[touched] = select(status[touched], res_q[touched], S, min_distance)[2]
-            launch()
-            if state is None or not state.size:
-                break
-        if deadline is not None and time.perf_counter() > deadline:
-            timed_out = True
-            break
-        tg = state.target
-        state = solver.step(state)
-        np.add.at(iters, tg, 1)
-        np.add.at(evals, tg, 1)
-    if timed_out and state is not None and state.size:
-        tg, at = state.target, state.attempt
-        status[tg, at] = FAILED
-        res_q[tg, at] = bk.to_numpy(state.q).T
-        res_E[tg, at] = bk.to_numpy(state.E)
-    if timed_out:
-        status[status == PENDING] = FAILED  # never run: not counted, not chosen
-    chosen, count, _ = select(status, res_q, S, min_distance)
-
-    joints = np.full((K, S, n), np.nan)
-    has = chosen >= 0
-    kk, ss_ = np.nonzero(has)
-    joints[kk, ss_] = res_q[kk, chosen[kk, ss_]]
+    job = Job(
+        robot=robot, targets=T, fixed=fixed_q, restarts=restarts, num_solutions=S,
+        min_distance=min_distance, pos_tol=pos_tol, rot_tol=rot_tol, max_iter=max_iter,
+        streams=st, deadline=None if time_limit is None else t_start + time_limit,
+    )  # fmt: skip
+    out = _run(job, engine_name, torch_device)
+    count = out.count
+    joints = out.solutions.copy()
     none = count == 0
-    if none.any():  # the best attempt, for a look
-        best = np.argmin(res_E[none], 1)
-        tried = np.isfinite(res_E[none, best])
-        rows = np.flatnonzero(none)[tried]
-        joints[rows, 0] = res_q[rows, best[tried]]
+    joints[none, 0] = out.best[none]  # no solution: the best attempt, for a look
     if ref is not None:
         joints, _ = order_by_distance(joints, count, ref)
     filled = ~np.isnan(joints[..., 0])
@@ -291,14 +199,13 @@ def solve(
     rot = np.full((K, S), np.nan)
     if filled.any():
         kf, sf = np.nonzero(filled)
-        p, r = robot.pose_error(joints[kf, sf], T[kf])
+        p, r = rigid_errors(robot.pose(joints[kf, sf])[:, :3], T[kf, :3])
         pos[kf, sf], rot[kf, sf] = p, r
-    inside = np.all((joints >= lo) & (joints <= hi), -1)
+    inside = np.all((joints >= robot.lower) & (joints <= robot.upper), -1)
     good = filled & inside & (pos <= pos_tol) & (rot <= rot_tol)
     good &= np.arange(S) < np.where(none, 0, count)[:, None]
     n_sol = good.sum(1)
     success = n_sol > 0
-    attempts = np.minimum(next_a, A)
     settings = {
         "pos_tol": pos_tol,
         "rot_tol": rot_tol,
@@ -309,14 +216,16 @@ def solve(
         "global_stage": global_stage,
         "global_fk_evaluations": nfev_global,
         "seed_entropy": st.entropy,
+        "engine": engine_name,
     }
-    out = dict(joints=joints, position_error=pos, orientation_error=rot)
+    arrays = dict(joints=joints, position_error=pos, orientation_error=rot)
     if torch_device is not None:
         import torch
 
-        out = {k: torch.as_tensor(v, device=torch_device) for k, v in out.items()}
+        arrays = {k: torch.as_tensor(v, device=torch_device) for k, v in arrays.items()}
     return IKResult(
-        success=success, n_solutions=n_sol, iterations=iters, fk_evaluations=evals,
-        attempts=attempts, wall_time=time.perf_counter() - t_start, timed_out=timed_out,
-        settings=settings, **out,
+        success=success, n_solutions=n_sol, iterations=out.iterations,
+        fk_evaluations=out.fk_evaluations, attempts=out.attempts,
+        wall_time=time.perf_counter() - t_start, timed_out=out.timed_out, settings=settings,
+        **arrays,
     )  # fmt: skip

@@ -28,6 +28,7 @@ from ..registry import PluginInfo, Registry
 
 __all__ = [
     "REGISTRY",
+    "ChainFactors",
     "Robot",
     "URDFError",
     "available",
@@ -59,6 +60,7 @@ REGISTRY = Registry("fofly.robots", "robot", validator=_check_robot)
 
 _LAZY = {
     "Robot": ".robot",
+    "ChainFactors": ".factors",
     "from_dh": ".robot",
     "from_urdf": ".robot",
     "URDFError": ".urdf",

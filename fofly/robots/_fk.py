@@ -109,6 +109,7 @@ class ChainKernel:
         self._c0 = np.ascontiguousarray(consts[0][:3].T[..., None])  # (4 cols, 3 rows, 1)
         self._axes = np.array(axes, dtype=np.float64).reshape(n, 3)[:, :, None, None]
         self._torch: dict[Any, tuple[Any, ...]] = {}
+        self.factors = _factors(P[:, :, :3], consts[0][:3], self._axes[:, :, 0, 0], self._prismatic)
 
     # -- the elementwise chain (structure of arrays, batch last) -----------------------------
     def _consts(self, xp: Any, like: Any) -> tuple[Any, Any, Any]:
@@ -300,6 +301,19 @@ class ChainKernel:
         last = np.zeros((*M.shape[:-2], 1, 4))
         last[..., 0, 3] = 1.0
         return np.concatenate([M, last], -2)
+
+
+def _factors(P: np.ndarray, c0: np.ndarray, axes: np.ndarray, prismatic: np.ndarray) -> Any:
+    """The public, read-only :class:`~fofly.robots.factors.ChainFactors` of the kernel."""
+    from .factors import ChainFactors
+
+    arrays = [
+        np.array(a, dtype=d)
+        for a, d in ((P, np.float64), (c0, np.float64), (axes, np.float64), (prismatic, bool))
+    ]
+    for a in arrays:
+        a.flags.writeable = False
+    return ChainFactors(*arrays)
 
 
 def _sum12(D: Any) -> Any:

@@ -72,6 +72,12 @@ class Robot:
         return self._kernel._prismatic.copy()
 
     @property
+    def factors(self) -> Any:
+        """The chain's compiled factors (:class:`~fofly.robots.factors.ChainFactors`): the
+        constants of :meth:`pose` and :meth:`jacobian`, for kernels of one's own."""
+        return self._kernel.factors
+
+    @property
     def end_link(self) -> str:
         return self._spec.end_link
 

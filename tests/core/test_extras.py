@@ -34,10 +34,11 @@ def _pip(extra):
 def test_the_extras_are_declared_and_the_core_lacks_them():
     project = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]
     core = " ".join(project["dependencies"])
-    for heavy in ("matplotlib", "dask", "cma", "nevergrad", "coco"):
+    for heavy in ("matplotlib", "dask", "cma", "nevergrad", "coco", "numba"):
         assert heavy not in core
     extras = project["optional-dependencies"]
-    assert extras["all"] == ["fofly[dask,plot,baselines,coco]"]
+    assert extras["all"] == ["fofly[dask,plot,baselines,coco,fast]"]
+    assert [r.split(">")[0] for r in extras["fast"]] == ["numba"]
     assert any(r.startswith("dask[distributed]") for r in extras["dask"])
     assert any(r.startswith("matplotlib") for r in extras["plot"])
     assert {r.split(">")[0] for r in extras["baselines"]} == {"cma", "nevergrad"}

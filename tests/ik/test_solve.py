@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 import time
 
 import numpy as np
@@ -14,6 +15,12 @@ from fofly.errors import ArgumentTypeError, ArgumentValueError, UnknownNameError
 from fofly.paper import IK_TARGET
 
 TOL = dict(pos_tol=1e-2, rot_tol=1e-5)  # yumi-left is in mm: 1e-2 mm = 1e-5 m
+
+
+@pytest.fixture(scope="module", params=["numba", "array"])
+def solve(request):
+    """fofly.ik.solve on one engine: every behaviour below holds on both."""
+    return functools.partial(fofly.ik.solve, engine=request.param)
 
 
 @pytest.fixture(scope="module")
@@ -32,8 +39,8 @@ def _inside(arm, J):
     return bool(np.all((J[ok] >= arm.lower) & (J[ok] <= arm.upper)))
 
 
-def test_solves_reachable_targets_within_tolerance_and_limits(arm, targets):
-    res = fofly.ik.solve(arm, targets, seed=0, **TOL)
+def test_solves_reachable_targets_within_tolerance_and_limits(solve, arm, targets):
+    res = solve(arm, targets, seed=0, **TOL)
     assert res.joints.shape == (12, 1, 7) and res.success.shape == (12,)
     assert res.success.all() and (res.n_solutions == 1).all()
     assert np.all(res.position_error <= 1e-2) and np.all(res.orientation_error <= 1e-5)
@@ -43,36 +50,36 @@ def test_solves_reachable_targets_within_tolerance_and_limits(arm, targets):
     assert np.all(res.iterations >= 0) and np.all(res.fk_evaluations >= res.attempts)
 
 
-def test_limits_hold_for_every_row_also_unconverged(arm):
+def test_limits_hold_for_every_row_also_unconverged(solve, arm):
     far = np.eye(4)
     far[:3, 3] = [5000.0, 0.0, 0.0]  # 5 m away: unreachable
-    res = fofly.ik.solve(arm, np.stack([far, far]), seed=1, restarts=3, max_iter=20, **TOL)
+    res = solve(arm, np.stack([far, far]), seed=1, restarts=3, max_iter=20, **TOL)
     assert not res.success.any() and (res.n_solutions == 0).all()
     assert np.isfinite(res.joints[:, 0]).all() and _inside(arm, res.joints)
     assert np.all(res.position_error[:, 0] > 1000.0)  # its best errors are reported
     # a warm start outside the limits is projected, not returned outside
-    res = fofly.ik.solve(arm, IK_TARGET, x0=np.full(7, 9.0), restarts=0, max_iter=5, **TOL)
+    res = solve(arm, IK_TARGET, x0=np.full(7, 9.0), restarts=0, max_iter=5, **TOL)
     assert _inside(arm, res.joints) and np.isfinite(res.joints[0, 0]).all()
 
 
-def test_same_seed_same_solutions_and_batch_equals_alone(arm, targets):
+def test_same_seed_same_solutions_and_batch_equals_alone(solve, arm, targets):
     T = targets[:5]
-    a = fofly.ik.solve(arm, T, seed=[10, 11, 12, 13, 14], **TOL)
-    b = fofly.ik.solve(arm, T, seed=[10, 11, 12, 13, 14], **TOL)
+    a = solve(arm, T, seed=[10, 11, 12, 13, 14], **TOL)
+    b = solve(arm, T, seed=[10, 11, 12, 13, 14], **TOL)
     np.testing.assert_array_equal(a.joints, b.joints)
     for k in range(5):
-        alone = fofly.ik.solve(arm, T[k], seed=10 + k, **TOL)
+        alone = solve(arm, T[k], seed=10 + k, **TOL)
         np.testing.assert_array_equal(alone.joints[0], a.joints[k])
     # with one seed, target k draws from stream k: a prefix of the batch is unchanged
-    c = fofly.ik.solve(arm, T, seed=3, **TOL)
-    d = fofly.ik.solve(arm, T[:2], seed=3, **TOL)
+    c = solve(arm, T, seed=3, **TOL)
+    d = solve(arm, T[:2], seed=3, **TOL)
     np.testing.assert_array_equal(c.joints[:2], d.joints)
-    e = fofly.ik.solve(arm, T, seed=4, **TOL)
+    e = solve(arm, T, seed=4, **TOL)
     assert not np.array_equal(c.joints, e.joints)
 
 
-def test_num_solutions_are_distinct_and_nearest_orders_them(arm, targets):
-    res = fofly.ik.solve(arm, targets[:3], num_solutions=4, seed=2, **TOL)
+def test_num_solutions_are_distinct_and_nearest_orders_them(solve, arm, targets):
+    res = solve(arm, targets[:3], num_solutions=4, seed=2, **TOL)
     assert res.joints.shape == (3, 4, 7)
     for k in range(3):
         m = int(res.n_solutions[k])
@@ -83,7 +90,7 @@ def test_num_solutions_are_distinct_and_nearest_orders_them(arm, targets):
         assert np.all(res.position_error[k, :m] <= 1e-2)
         assert np.isnan(res.joints[k, m:]).all()
     ref = np.zeros(7)
-    near = fofly.ik.solve(arm, targets[:3], num_solutions=4, seed=2, nearest=ref, **TOL)
+    near = solve(arm, targets[:3], num_solutions=4, seed=2, nearest=ref, **TOL)
     for k in range(3):
         m = int(near.n_solutions[k])
         dist = np.linalg.norm(near.joints[k, :m] - ref, axis=-1)
@@ -92,19 +99,19 @@ def test_num_solutions_are_distinct_and_nearest_orders_them(arm, targets):
             np.linalg.norm(res.joints[k, :m] - ref, axis=-1)))  # fmt: skip
 
 
-def test_time_limit_is_honoured(arm):
+def test_time_limit_is_honoured(solve, arm):
     far = np.eye(4)
     far[:3, 3] = [5000.0, 0.0, 0.0]
     t0 = time.perf_counter()
-    res = fofly.ik.solve(arm, np.stack([far] * 50), restarts=10_000, time_limit=0.2, **TOL)
+    res = solve(arm, np.stack([far] * 50), restarts=10_000, time_limit=0.2, **TOL)
     assert time.perf_counter() - t0 < 2.0 and res.timed_out and not res.success.any()
     assert _inside(arm, res.joints)
 
 
-def test_eq25_target_reaches_the_paper_fitness_floor(arm):
+def test_eq25_target_reaches_the_paper_fitness_floor(solve, arm):
     problem = fofly.make("YuMiIK")
     for seed in range(3):
-        res = fofly.ik.solve(arm, IK_TARGET, pos_tol=1e-3, rot_tol=1e-6, seed=seed)
+        res = solve(arm, IK_TARGET, pos_tol=1e-3, rot_tol=1e-6, seed=seed)
         assert res.success[0]
         q = fofly.ik.refine_paper_fitness(arm, res.joints[0, 0], IK_TARGET)
         assert np.all((q >= arm.lower) & (q <= arm.upper))
@@ -160,17 +167,17 @@ def test_robot_by_name_and_bad_input(arm):
         fofly.ik.solve(arm, np.stack([np.eye(4)] * 2), seed=[1, 2, 3])
 
 
-def test_global_stage_seeds_the_local_solver(arm, targets):
-    res = fofly.ik.solve(
+def test_global_stage_seeds_the_local_solver(solve, arm, targets):
+    res = solve(
         arm, targets[:2], global_stage="hmfoa", global_options=dict(pop_size=10, max_iter=5),
         seed=0, **TOL,
     )  # fmt: skip
     assert res.success.all() and res.settings["global_fk_evaluations"] > 0
     with pytest.raises(ArgumentTypeError, match="global_stage"):
-        fofly.ik.solve(arm, IK_TARGET, global_stage=3)
+        solve(arm, IK_TARGET, global_stage=3)
 
 
-def test_a_urdf_arm_in_metres_with_a_prismatic_joint():
+def test_a_urdf_arm_in_metres_with_a_prismatic_joint(solve):
     urdf = """<robot name="slider">
   <link name="base"/><link name="l1"/><link name="l2"/><link name="tool"/>
   <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
@@ -185,6 +192,6 @@ def test_a_urdf_arm_in_metres_with_a_prismatic_joint():
 </robot>"""
     slider = robots.from_urdf(urdf, "tool")  # 3 joints: the joint-space (n < 6) system
     q = slider.random_joints(np.random.default_rng(4), 20)
-    res = fofly.ik.solve(slider, slider.pose(q), seed=0)  # default tolerances: 1e-5 m
+    res = solve(slider, slider.pose(q), seed=0)  # default tolerances: 1e-5 m
     assert res.success.all() and _inside(slider, res.joints)
     assert np.all(res.position_error <= 1e-5) and np.all(res.orientation_error <= 1e-5)

@@ -1,0 +1,132 @@
+"""The array engine: many targets' attempts side by side as the rows of numpy or torch arrays.
+
+Each iteration of :class:`fofly.ik.lm.Solver` steps every open row at once; finished rows
+leave, new attempts join ("lanes", below).  Torch targets run here on the tensor's device;
+numpy targets run here with ``engine="array"`` (or when numba is not installed).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ._backend import Backend
+from .engine import Job, Outcome
+from .lm import MU_MAX, LMState, Solver, stalled
+from .sampling import start_points
+from .selection import CONVERGED, FAILED, PENDING, select
+
+__all__ = ["run_array"]
+
+#: Attempts of one target run side by side in "lanes" when few targets are left open: at small
+#: batches an iteration costs about the same for 1 row as for dozens, so the last, hardest
+#: targets get up to ``MAX_LANES`` attempts at once (``FIRST_LANES`` first, more as a target
+#: uses up attempts), within about ``ROW_BUDGET`` rows in all.
+#: The solutions do not depend on the lanes (attempt-order selection, fofly.ik.selection).
+ROW_BUDGET = 1024
+MAX_LANES = 64
+FIRST_LANES = 16  # a target's lanes then grow with the attempts it has used
+#: A target's free lanes are refilled once no more than ``REFILL`` of them still run (one
+#: start-up pass over the chain for several new attempts instead of one for each).
+REFILL = 0.5
+
+
+def run_array(job: Job, bk: Backend) -> Outcome:
+    """Solve ``job`` with the rows of ``bk``'s arrays (numpy or torch)."""
+    robot, T = job.robot, job.targets
+    K, n, A, S = job.num_targets, robot.dof, job.attempts, job.num_solutions
+    F = job.fixed.shape[1]
+    solver = Solver(robot, np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0)), bk)
+    status = np.zeros((K, A), np.int8)
+    res_q = np.zeros((K, A, n))
+    res_E = np.full((K, A), np.inf)
+    next_a = np.zeros(K, np.int64)
+    running = np.zeros(K, np.int64)
+    settled = np.zeros(K, bool)
+    iters = np.zeros(K, np.int64)
+    evals = np.zeros(K, np.int64)
+    state: LMState | None = None
+    timed_out = False
+
+    def launch() -> None:
+        nonlocal state
+        n_open = max(1, int(np.count_nonzero(~settled)))
+        cap = max(1, min(MAX_LANES, ROW_BUDGET // n_open))
+        lanes = np.maximum(S, np.minimum(cap, np.maximum(FIRST_LANES, next_a)))
+        want = np.where(settled, 0, np.minimum(lanes - running, A - next_a))
+        want[running > REFILL * lanes] = 0  # refill a target's lanes in bulk
+        want = np.maximum(want, 0)
+        if not want.any():
+            return
+        tg = np.repeat(np.arange(K), want)
+        offs = np.arange(tg.size) - np.repeat(np.cumsum(want) - want, want)
+        at = next_a[tg] + offs
+        next_a[:] += want
+        running[:] += want
+        q = np.empty((tg.size, n))
+        isfix = at < F
+        if isfix.any():
+            q[isfix] = job.fixed[tg[isfix], at[isfix]]
+        rnd = ~isfix
+        if rnd.any():
+            q[rnd] = start_points(job.streams, tg[rnd], at[rnd] - F, robot.lower, robot.upper)
+        evals[:] += np.bincount(tg, minlength=K)
+        new = solver.start(np.ascontiguousarray(q.T), tg, at)
+        state = new if state is None or state.size == 0 else LMState.concat(state, new)
+
+    launch()
+    while state is not None and state.size:
+        conv = bk.to_numpy((state.pos <= job.pos_tol) & (state.rot <= job.rot_tol))
+        runaway = bk.to_numpy(state.mu >= MU_MAX)
+        fail = ~conv & ((state.it >= job.max_iter) | runaway | stalled(state))
+        dead = settled[state.target]
+        done = conv | fail | dead
+        if done.any():
+            idx = np.flatnonzero(done & ~dead)
+            tg, at = state.target[idx], state.attempt[idx]
+            status[tg, at] = np.where(conv[idx], CONVERGED, FAILED)
+            res_q[tg, at] = bk.to_numpy(state.q[:, bk.index(idx)]).T
+            res_E[tg, at] = bk.to_numpy(state.E[bk.index(idx)])
+            np.subtract.at(running, state.target[done], 1)
+            state = state.take(np.flatnonzero(~done))
+            touched = np.unique(tg)
+            if touched.size:
+                if S == 1:
+                    s_sub = status[touched]
+                    nf = s_sub != FAILED
+                    first = np.where(nf.any(1), nf.argmax(1), A)
+                    hit = np.zeros(touched.size, bool)
+                    ok = first < A
+                    hit[ok] = s_sub[ok, first[ok]] == CONVERGED
+                    settled[touched] = hit | (first >= A)
+                else:
+                    settled[touched] = select(status[touched], res_q[touched], S, job.min_distance)[
+                        2
+                    ]
+            launch()
+            if state is None or not state.size:
+                break
+        if job.deadline is not None and time.perf_counter() > job.deadline:
+            timed_out = True
+            break
+        tg = state.target
+        state = solver.step(state)
+        np.add.at(iters, tg, 1)
+        np.add.at(evals, tg, 1)
+    if timed_out and state is not None and state.size:
+        tg, at = state.target, state.attempt
+        status[tg, at] = FAILED
+        res_q[tg, at] = bk.to_numpy(state.q).T
+        res_E[tg, at] = bk.to_numpy(state.E)
+    if timed_out:
+        status[status == PENDING] = FAILED  # never run: not counted, not chosen
+    chosen, count, _ = select(status, res_q, S, job.min_distance)
+    solutions = np.full((K, S, n), np.nan)
+    kk, ss = np.nonzero(chosen >= 0)
+    solutions[kk, ss] = res_q[kk, chosen[kk, ss]]
+    best = np.full((K, n), np.nan)
+    b = np.argmin(res_E, 1)
+    tried = np.isfinite(res_E[np.arange(K), b])
+    best[tried] = res_q[np.flatnonzero(tried), b[tried]]
+    return Outcome(solutions, count, best, iters, evals, np.minimum(next_a, A), timed_out)

@@ -1,0 +1,87 @@
+"""What an IK engine is given and what it gives back (:func:`fofly.ik.solve` picks one).
+
+Two engines run the same algorithm (:mod:`fofly.ik.lm`, starts from :mod:`fofly.ik.sampling`,
+the selection rule of :mod:`fofly.ik.selection`):
+
+* ``"numba"`` (:mod:`fofly.ik.compiled`): one target's attempts one after another, compiled;
+  numpy input, needs ``fofly[fast]``;
+* ``"array"`` (:mod:`fofly.ik.array`): many targets' attempts side by side as rows of numpy
+  or torch arrays (torch input runs here, on the tensor's device).
+
+``"auto"`` is ``"numba"`` for numpy input when numba is installed, else ``"array"``.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..errors import ArgumentValueError, check_choice
+from .sampling import Streams
+
+__all__ = ["ENGINES", "Job", "Outcome", "have_numba", "pick_engine"]
+
+ENGINES = ("auto", "numba", "array")
+
+
+@dataclass(frozen=True, eq=False)
+class Job:
+    """One call's work: the targets, the fixed first attempts, the settings, the streams."""
+
+    robot: Any
+    targets: np.ndarray  # (K, 4, 4), checked
+    fixed: np.ndarray  # (K, F, n): x0 and the global stage's seeds, in that order
+    restarts: int
+    num_solutions: int
+    min_distance: float
+    pos_tol: float
+    rot_tol: float
+    max_iter: int
+    streams: Streams
+    deadline: float | None  # time.perf_counter() value, or None
+
+    @property
+    def num_targets(self) -> int:
+        return int(self.targets.shape[0])
+
+    @property
+    def attempts(self) -> int:
+        """Attempts per target: the fixed ones, then the random restarts."""
+        return int(self.fixed.shape[1]) + self.restarts
+
+
+@dataclass(frozen=True, eq=False)
+class Outcome:
+    """An engine's answer, per target ``k``."""
+
+    solutions: np.ndarray  # (K, S, n): the chosen attempts' joints in attempt order, NaN after
+    count: np.ndarray  # (K,): chosen attempts
+    best: np.ndarray  # (K, n): the lowest-cost attempt (NaN where none ran)
+    iterations: np.ndarray  # (K,)
+    fk_evaluations: np.ndarray  # (K,)
+    attempts: np.ndarray  # (K,): attempts started
+    timed_out: bool
+
+
+def have_numba() -> bool:
+    """True when numba can be imported (the compiled engine is available)."""
+    return importlib.util.find_spec("numba") is not None
+
+
+def pick_engine(engine: Any, is_torch: bool) -> str:
+    """``"numba"`` or ``"array"`` for the ``engine=`` argument (checked) and the input kind."""
+    engine = check_choice("engine", engine, ENGINES)
+    if engine == "auto":
+        return "numba" if not is_torch and have_numba() else "array"
+    if engine == "numba":
+        if is_torch:
+            raise ArgumentValueError(
+                "engine='numba' takes numpy targets; torch targets run on engine='array'"
+            )
+        from .._optional import require
+
+        require("numba", "fast", "the compiled IK engine (engine='numba')")
+    return engine

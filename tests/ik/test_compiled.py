@@ -1,0 +1,126 @@
+"""The compiled IK engine (fofly.ik.compiled): the array engine's arithmetic, one row at a time."""
+
+from __future__ import annotations
+
+import sys
+
+import numpy as np
+import pytest
+import torch
+
+import fofly.ik
+import fofly.robots as robots
+from fofly.errors import ArgumentTypeError, ArgumentValueError, MissingDependencyError
+from fofly.ik import compiled, engine
+from fofly.ik.sampling import CENTRAL_ATTEMPTS, CENTRAL_LOW, CENTRAL_WIDTH, start_points, streams
+
+TOL = dict(pos_tol=1e-2, rot_tol=1e-5)
+
+SLIDER = """<robot name="slider">
+  <link name="base"/><link name="l1"/><link name="l2"/><link name="tool"/>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
+    <origin xyz="0 0 0.2"/><axis xyz="0 0 1"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
+    <origin xyz="0.1 0 0" rpy="0 0.3 0"/><axis xyz="0.6 0 0.8"/>
+    <limit lower="-0.2" upper="0.4" effort="1" velocity="1"/></joint>
+  <joint name="j3" type="revolute"><parent link="l2"/><child link="tool"/>
+    <origin xyz="0 0.15 0"/><axis xyz="0 1 0"/>
+    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
+</robot>"""
+
+
+def _arms():
+    return [robots.make(n) for n in sorted(robots.available())] + [robots.from_urdf(SLIDER, "tool")]
+
+
+@pytest.mark.parametrize("arm", _arms(), ids=lambda a: a.name)
+def test_pose_and_jacobian_have_the_fk_kernels_bits(arm):
+    """From the public factors, in the FK kernel's order: the same bits as Robot's."""
+    fa = arm.factors
+    assert fa.dof == arm.dof and fa.bases.shape == (arm.dof, 3, 3, 4)
+    assert not fa.bases.flags.writeable
+    q = arm.random_joints(np.random.default_rng(1), 25)
+    M_ref, J_ref = arm.pose_and_jacobian(np.ascontiguousarray(q.T), batch_last=True)
+    n = arm.dof
+    frames, M, J = np.empty((n, 3, 4)), np.empty((3, 4)), np.empty((6, n))
+    for b in range(len(q)):
+        compiled.pose_jacobian(
+            np.array(fa.bases), np.array(fa.base), np.array(fa.axes), np.array(fa.prismatic),
+            q[b].copy(), frames, M, J,
+        )  # fmt: skip
+        np.testing.assert_array_equal(M, M_ref[:, :, b].T)
+        np.testing.assert_array_equal(J, J_ref[:, :, b])
+
+
+def test_starts_are_the_sampling_modules_starts():
+    arm = robots.make("kuka-iiwa14")
+    st = streams([7, 8, 9], 3)
+    a = np.arange(12)
+    q = np.empty(arm.dof)
+    for k in range(3):
+        ref = start_points(st, np.full(12, k), a, arm.lower, arm.upper)
+        key = compiled.stream_key(np.array(st.keys[k]), st.index[k])
+        for r in a:
+            compiled.start_point(
+                key, r, np.array(arm.lower), np.array(arm.upper),
+                (CENTRAL_ATTEMPTS, CENTRAL_LOW, CENTRAL_WIDTH), q,
+            )  # fmt: skip
+            np.testing.assert_array_equal(q, ref[r])
+
+
+@pytest.mark.parametrize("name", ["yumi-left", "franka-panda"])
+def test_the_two_engines_choose_the_same_attempts(name):
+    """Same starts, same iteration, same selection: the same solutions, to the last bits that
+    numpy's and the C library's arctan2 leave (they may differ in the last bit)."""
+    arm = robots.make(name)
+    tol = 1e-2 if arm.length_unit == "mm" else 1e-5
+    T = arm.pose(arm.random_joints(np.random.default_rng(3), 40))
+    a = fofly.ik.solve(arm, T, pos_tol=tol, seed=5, num_solutions=2, engine="numba")
+    b = fofly.ik.solve(arm, T, pos_tol=tol, seed=5, num_solutions=2, engine="array")
+    assert a.settings["engine"] == "numba" and b.settings["engine"] == "array"
+    np.testing.assert_array_equal(a.n_solutions, b.n_solutions)
+    assert a.success.all()
+    np.testing.assert_allclose(a.joints, b.joints, rtol=0, atol=1e-9)
+    # the compiled engine stops at the answer; the array engine runs attempts side by side
+    assert np.all(a.attempts <= b.attempts)
+
+
+def test_one_compiled_specialisation_serves_every_call():
+    """Single targets, batches, per-target seeds, x0: one signature (no recompiling)."""
+    arm = robots.make("yumi-left")
+    T = arm.pose(arm.random_joints(np.random.default_rng(0), 4))
+    fofly.ik.solve(arm, T[0], seed=1, **TOL)
+    fofly.ik.solve(arm, T, seed=[1, 2, 3, 4], x0=np.zeros(7), num_solutions=2, **TOL)
+    fofly.ik.solve(arm, T, seed=np.random.SeedSequence(3), time_limit=5.0, **TOL)
+    assert len(compiled.run_targets.signatures) == 1
+
+
+def test_engine_choice_and_errors(monkeypatch):
+    arm = robots.make("yumi-left")
+    T = arm.pose(np.zeros(7))
+    assert fofly.ik.solve(arm, T, seed=0, **TOL).settings["engine"] == "numba"
+    res = fofly.ik.solve(arm, torch.from_numpy(T), seed=0, **TOL)
+    assert res.settings["engine"] == "array" and isinstance(res.joints, torch.Tensor)
+    with pytest.raises(ArgumentValueError, match="engine must be one of"):
+        fofly.ik.solve(arm, T, engine="fast")
+    with pytest.raises(ArgumentTypeError, match="engine must be a str"):
+        fofly.ik.solve(arm, T, engine=1)
+    with pytest.raises(ArgumentValueError, match="torch targets run on engine='array'"):
+        fofly.ik.solve(arm, torch.from_numpy(T), engine="numba")
+    # without numba: "auto" falls back to the array engine, "numba" names the extra
+    monkeypatch.setattr(engine, "have_numba", lambda: False)
+    monkeypatch.setitem(sys.modules, "numba", None)
+    assert fofly.ik.solve(arm, T, seed=0, **TOL).settings["engine"] == "array"
+    with pytest.raises(MissingDependencyError, match=r"fofly\[fast\]"):
+        fofly.ik.solve(arm, T, engine="numba")
+
+
+def test_time_limit_stops_the_compiled_engine_between_blocks():
+    arm = robots.make("yumi-left")
+    far = np.eye(4)
+    far[:3, 3] = [5000.0, 0.0, 0.0]  # unreachable: every attempt fails
+    res = fofly.ik.solve(arm, np.stack([far] * 200), restarts=100_000, time_limit=0.1, **TOL)
+    assert res.timed_out and not res.success.any()
+    assert res.wall_time < 1.0 and np.all(res.attempts < 100_000)
+    assert np.isfinite(res.joints[:, 0]).all()
