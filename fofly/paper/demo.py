@@ -11,6 +11,7 @@ from __future__ import annotations
 import os
 import sys
 import tempfile
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import TextIO
@@ -20,7 +21,7 @@ from ..bench.grid import preset_grid
 from ..bench.report import build_sections, fmt
 from ..bench.results import read_results
 from ..bench.stats import DEFAULT_SR_THRESHOLD
-from . import TABLE4
+from . import IK_TARGET, TABLE4
 from .checks import ik_floor
 from .presets import ORDER
 from .presets import TABLE4 as TABLE4_PRESET
@@ -39,6 +40,29 @@ def floor_line(best: float) -> str:
         f"HMFOA's best here: {fmt(best)}, not the paper's {TABLE4['HMFOA']['Best']:.2g}: eq. 25 "
         f"is printed to 10 decimals, so its rotation is orthonormal only to ~1e-10 and no pose "
         f"scores below {floor:.2e} against it (the L1 floor of eq. 24)."
+    )
+
+
+def solver_line(seed: int = 0) -> str:
+    """The same target with :func:`fofly.ik.solve` (+ eq. 24 polish), timed, in one line."""
+    from ..envs.kinematics import IKProblem
+    from ..ik import refine_paper_fitness, solve
+    from ..robots import make
+
+    arm = make("yumi-left")
+    t0 = time.perf_counter()
+    first = solve(arm, IK_TARGET, pos_tol=1e-3, rot_tol=1e-6, seed=seed + 1)
+    warm = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    res = solve(arm, IK_TARGET, pos_tol=1e-3, rot_tol=1e-6, seed=seed)
+    q = refine_paper_fitness(arm, res.joints[0, 0], IK_TARGET)
+    dt = time.perf_counter() - t0
+    f = float(IKProblem(arm, IK_TARGET).evaluate(q))
+    engine = first.settings["engine"]
+    return (
+        f"The same target with fofly.ik.solve (Levenberg-Marquardt, {engine} engine) and the "
+        f"eq. 24 polish: fitness {fmt(f)} in {dt * 1e3:.0f} ms (the first call took {warm:.1f} s"
+        f"{': numba compiles the engine once and caches it' if engine == 'numba' else ''})."
     )
 
 
@@ -78,5 +102,6 @@ def run_demo(
     best = min((r.best_f for r in records if r.algorithm == "hmfoa"), default=None)
     if best is not None:
         print(f"{floor_line(best)}\n", file=out)
+    print(f"{solver_line()}\n", file=out)
     print(f"Full reproduction (Tables 3-6, Figures 5-6, 50 runs): {FULL_COMMAND}", file=out)
     return None if results is None else Path(results)

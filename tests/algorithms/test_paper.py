@@ -25,19 +25,25 @@ PAPER_F1 = {
 }
 
 
-def run(name, problem, runs=4, seed=2020, **hyper):
-    """The final best of ``runs`` batched runs, plus the algorithm (paper settings)."""
+def run(name, problem, runs=4, seed=2020, target=None, **hyper):
+    """The final best of ``runs`` batched runs, plus the algorithm (paper settings).
+
+    With ``target``, the runs stop once every one of them reached it (within the paper's
+    ``T`` iterations): the check "reaches exactly 0" without the iterations after it."""
     if isinstance(problem, str):
         problem = fofly.make(problem, dim=D)
-    res = fofly.minimize(problem, name, pop_size=M, max_iter=T, seed=seed, runs=runs, **hyper)
-    assert res.success and (res.nit == T).all()
+    res = fofly.minimize(
+        problem, name, pop_size=M, max_iter=T, seed=seed, runs=runs, target=target, **hyper
+    )
+    assert res.success and (res.nit <= T).all()
+    assert target is not None or (res.nit == T).all()
     return res
 
 
 # -- HMFOA (docs/spec.md §7) ----------------------------------------------------------------
 @pytest.mark.parametrize("function", ["Sphere", "Rastrigin"])
 def test_hmfoa_reaches_exactly_zero_on_origin_optimum_functions(function):
-    res = run("hmfoa", function, runs=3)
+    res = run("hmfoa", function, runs=3, target=0.0)
     assert (res.fun == 0.0).all()  # the paper's "0" rows: an exact floating-point 0
     assert res.history[:, 0].min() > 1.0  # ... from a random start far from it
 
@@ -45,7 +51,7 @@ def test_hmfoa_reaches_exactly_zero_on_origin_optimum_functions(function):
 def test_hmfoa_reproduces_the_papers_rosenbrock_zero_only_with_a_scalar_rand5():
     """docs/spec.md §7, §10.2: the paper reports 0 (std 0): the scalar rand5 restarts search
     the box diagonal, which holds (1, ..., 1); the translation-fair vectors end near 28."""
-    paper = run("hmfoa", "Rosenbrock", runs=3)
+    paper = run("hmfoa", "Rosenbrock", runs=3, target=0.0)
     assert (paper.fun == 0.0).all()
     fair = run("hmfoa", "Rosenbrock", runs=3, rand3="vector", rand5="vector")
     assert ((fair.fun > 20.0) & (fair.fun < 29.0)).all()  # f(0) = 29, f(1, ..., 1) = 0
@@ -65,7 +71,7 @@ def test_hmfoa_stalls_far_from_zero_on_the_shifted_sphere():
 @pytest.mark.slow  # two full HMFOA batches on f8: ~2 x 60 000 sequential fly-steps
 def test_hmfoa_scalar_readings_reproduce_the_papers_schaffer_zero_the_vectors_do_not():
     """docs/spec.md §7: the readings differ on f8 (the paper: 0 in all 50 runs)."""
-    scalar = run("hmfoa", "Schaffer", runs=3)
+    scalar = run("hmfoa", "Schaffer", runs=3, target=0.0)
     vector = run("hmfoa", "Schaffer", runs=3, rand3="vector", rand5="vector")
     assert (scalar.fun == 0.0).all()
     assert (vector.fun > 1.0).all()

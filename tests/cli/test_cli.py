@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 from helpers.markdown import squash
 
@@ -102,6 +104,9 @@ def test_demo_prints_tables_4_to_6_beside_the_papers(capsys, tmp_path):
     assert "| SR (%) |" in out and "(94%)" in out
     assert "| p_x* - p_x (mm) |" in out and "(-3.553e-15)" in out  # Table 6, HMFOA's px
     assert "fofly bench --preset paper" in out
+    # the IK solver on the same target, at the L1 floor of eq. 24 (about 1.40e-10)
+    solved = re.search(r"fofly.ik.solve .* fitness (\S+) in (\d+) ms", out)
+    assert solved and float(solved[1]) <= 1.5e-10 and int(solved[2]) < 1000
 
 
 def test_report_merges_results_files_counting_each_run_once(toy, tmp_path):
