@@ -10,7 +10,7 @@ engine).  The algorithm is the array engine's, operation for operation:
 * the residual, the active set, the damped 6 x 6 (or n x n) system solved by the same
   Cholesky sequence, the projected step, the damping rule and the stop tests of
   :class:`fofly.ik.lm.Solver` and :func:`fofly.ik.lm.stalled`;
-* the starts of :mod:`fofly.ik.sampling` (the same hash, the same central first starts) and
+* the starts of :mod:`fofly.ik.sampling` (the same hash, the same growing start box) and
   the selection rule of :mod:`fofly.ik.selection` (the first converged attempts in attempt
   order, pairwise ``min_distance`` apart).
 
@@ -34,7 +34,7 @@ from numba import njit
 
 from .engine import Job, Outcome
 from .lm import LAMBDA_0, MU_MAX, MU_MIN, MU_START, STALL_EVERY, STALL_RATIO, position_weight
-from .sampling import CENTRAL_ATTEMPTS, CENTRAL_LOW, CENTRAL_WIDTH
+from .sampling import START_GROWTH, START_WIDTH
 
 __all__ = ["pose_jacobian", "run_compiled", "run_targets", "start_point", "stream_key"]
 
@@ -67,17 +67,17 @@ def stream_key(key, index):
 
 
 @njit(cache=True, nogil=True)
-def start_point(s_key, restart, lo, hi, central, q):
+def start_point(s_key, restart, lo, hi, box, q):
     """Random restart ``restart`` of stream ``s_key`` into ``q``: :func:`fofly.ik.sampling.
-    start_points`, one row (``central`` = (attempts, low, width) of the central starts)."""
-    c_att, c_low, c_width = central
+    start_points`, one row (``box`` = (START_WIDTH, START_GROWTH), the growing start box)."""
+    width0, growth = box
+    width = min(1.0, width0 + (1.0 - width0) * np.float64(restart) / growth)
     n = q.shape[0]
     for j in range(n):
         c = np.uint64(restart) * np.uint64(n) + np.uint64(j)
         z = _mix(s_key + (c + _ONE) * _GOLD)
         u = np.float64(z >> _S11) * _INV53
-        if restart < c_att:
-            u = c_low + c_width * u
+        u = (1.0 - width) / 2.0 + width * u
         q[j] = lo[j] + (hi[j] - lo[j]) * u
 
 
@@ -276,16 +276,16 @@ def _attempt(bases, c0, axes, prism, lo, hi, w_pos, T, q, pos_tol, rot_tol, max_
 @njit(cache=True, nogil=True)
 def run_targets(
     bases, c0, axes, prism, lo, hi, w_pos, targets, keys, index, fixed, restarts,
-    num, min_distance, pos_tol, rot_tol, max_iter, central, consts,
+    num, min_distance, pos_tol, rot_tol, max_iter, box, consts,
     next_a, count, chosen, best_q, best_E, iters, evals, settled, k0, k1, budget,
 ):  # fmt: skip
     """Run targets ``k0 .. k1 - 1`` for up to ``budget`` more attempts each (state in place).
 
     ``targets`` (K, 3, 4) top rows; ``keys`` (K, 2) / ``index`` (K,) the sampling streams;
-    ``fixed`` (K, F, n) the fixed first attempts; ``central`` = (attempts, low, width) of the
-    central starts.  Per target: ``next_a`` attempts started, ``count`` solutions in
-    ``chosen`` (K, num, n), the lowest-cost attempt in ``best_q`` / ``best_E``, counters, and
-    ``settled`` once the selection cannot change.
+    ``fixed`` (K, F, n) the fixed first attempts; ``box`` = (START_WIDTH, START_GROWTH) of
+    the growing start box (:mod:`fofly.ik.sampling`).  Per target: ``next_a`` attempts
+    started, ``count`` solutions in ``chosen`` (K, num, n), the lowest-cost attempt in
+    ``best_q`` / ``best_E``, counters, and ``settled`` once the selection cannot change.
     """
     n = lo.shape[0]
     F = fixed.shape[1]
@@ -303,7 +303,7 @@ def run_targets(
             if a < F:
                 q[:] = fixed[k, a]
             else:
-                start_point(s_key, a - F, lo, hi, central, q)
+                start_point(s_key, a - F, lo, hi, box, q)
             status, E, it = _attempt(
                 bases, c0, axes, prism, lo, hi, w_pos, targets[k], q, pos_tol, rot_tol,
                 max_iter, consts, ws,
@@ -346,7 +346,7 @@ def run_compiled(job: Job) -> Outcome:
     keys = np.array(st.keys, np.uint64, order="C")
     index = np.array(st.index, np.uint64, order="C")
     fixed = np.array(job.fixed, np.float64, order="C")
-    central = (CENTRAL_ATTEMPTS, CENTRAL_LOW, CENTRAL_WIDTH)
+    box = (START_WIDTH, float(START_GROWTH))
     consts = (MU_START, MU_MIN, MU_MAX, LAMBDA_0, STALL_EVERY, STALL_RATIO)
     next_a = np.zeros(K, np.int64)
     count = np.zeros(K, np.int64)
@@ -362,7 +362,7 @@ def run_compiled(job: Job) -> Outcome:
         run_targets(
             bases, base, axes, prism, lo, hi, w_pos, T, keys,
             index, fixed, job.restarts, S, job.min_distance, job.pos_tol, job.rot_tol,
-            job.max_iter, central, consts, next_a, count, chosen, best_q, best_E, iters, evals,
+            job.max_iter, box, consts, next_a, count, chosen, best_q, best_E, iters, evals,
             settled, k0, k1, budget,
         )  # fmt: skip
 

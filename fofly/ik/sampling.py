@@ -22,7 +22,7 @@ import numpy as np
 
 from ..errors import ArgumentTypeError, ArgumentValueError
 
-__all__ = ["CENTRAL_ATTEMPTS", "CENTRAL_LOW", "CENTRAL_WIDTH", "Streams", "start_points", "streams"]
+__all__ = ["START_GROWTH", "START_WIDTH", "Streams", "start_points", "streams"]
 
 _GOLD = np.uint64(0x9E3779B97F4A7C15)
 _C1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -82,13 +82,16 @@ def streams(seed: Any, num_targets: int) -> Streams:
     return Streams(keys, np.arange(num_targets, dtype=np.uint64), ss.entropy)
 
 
-#: A target's first ``CENTRAL_ATTEMPTS`` random starts are drawn uniformly from the central
-#: ``CENTRAL_WIDTH`` of every joint's range (the rest from the whole box): from near the
-#: middle of the box 73 % of the attempts on uniform YuMi targets converge, against 42 %
-#: from anywhere in it (fewer iterations per solved target); the later starts cover the box.
-CENTRAL_ATTEMPTS = 4
-CENTRAL_WIDTH = 0.2
-CENTRAL_LOW = (1.0 - CENTRAL_WIDTH) / 2.0
+#: The start box grows with the attempts: random restart ``r`` of a target is drawn uniformly
+#: from the central ``width(r) = min(1, START_WIDTH + (1 - START_WIDTH) r / START_GROWTH)``
+#: of every joint's range, so the first starts lie near the middle of the box (73 % of the
+#: attempts from its central 20 % converge on uniform YuMi targets, 42 % from anywhere in
+#: it) and from restart ``START_GROWTH`` on they cover the whole box (targets near a limit).
+#: Measured on 300 uniform targets per arm (compiled engine), against the earlier rule of 4
+#: starts from the central 20 % and then the whole box: the same cost for one solution, and
+#: 8 solutions for 20 % (yumi-left, kuka-iiwa14) to 1 % (franka-panda) fewer FK evaluations.
+START_WIDTH = 0.2
+START_GROWTH = 16
 
 
 def start_points(
@@ -97,6 +100,7 @@ def start_points(
     """``(M, n)`` start points: random restart ``restarts[m]`` of target ``targets[m]``."""
     lo, hi = np.asarray(lower, np.float64), np.asarray(upper, np.float64)
     u = st.uniform(targets, restarts, lo.shape[0])
-    inner = (restarts < CENTRAL_ATTEMPTS)[:, None]
-    u = np.where(inner, CENTRAL_LOW + CENTRAL_WIDTH * u, u)
+    r = np.asarray(restarts, np.float64)
+    width = np.minimum(1.0, START_WIDTH + (1.0 - START_WIDTH) * r / START_GROWTH)[:, None]
+    u = (1.0 - width) / 2.0 + width * u
     return lo + (hi - lo) * u

@@ -103,8 +103,8 @@ def solve(
     restarts:
         Random starts per target after ``x0`` and the global stage's seed (default 512, or
         ``256 + 32 S`` with ``num_solutions=S``; only hard targets use many), drawn uniformly
-        within the limits from the target's stream (see :mod:`fofly.ik.sampling`); the
-        first ``CENTRAL_ATTEMPTS`` from the central ``CENTRAL_WIDTH`` of each range.
+        within the limits from the target's stream (see :mod:`fofly.ik.sampling`), from a
+        box that grows from the central 20 % of each range to all of it over the first 16.
     num_solutions:
         S: up to S solutions per target, pairwise at least ``min_distance`` apart (L-inf,
         rad or the prismatic unit): the first such attempts in attempt order.

@@ -12,7 +12,7 @@ import fofly.ik
 import fofly.robots as robots
 from fofly.errors import ArgumentTypeError, ArgumentValueError, MissingDependencyError
 from fofly.ik import compiled, engine
-from fofly.ik.sampling import CENTRAL_ATTEMPTS, CENTRAL_LOW, CENTRAL_WIDTH, start_points, streams
+from fofly.ik.sampling import START_GROWTH, START_WIDTH, start_points, streams
 
 TOL = dict(pos_tol=1e-2, rot_tol=1e-5)
 
@@ -56,17 +56,21 @@ def test_pose_and_jacobian_have_the_fk_kernels_bits(arm):
 def test_starts_are_the_sampling_modules_starts():
     arm = robots.make("kuka-iiwa14")
     st = streams([7, 8, 9], 3)
-    a = np.arange(12)
+    a = np.arange(40)
     q = np.empty(arm.dof)
     for k in range(3):
-        ref = start_points(st, np.full(12, k), a, arm.lower, arm.upper)
-        key = compiled.stream_key(np.array(st.keys[k]), st.index[k])
+        ref = start_points(st, np.full(a.size, k), a, arm.lower, arm.upper)
+        key = np.uint64(compiled.stream_key(np.array(st.keys[k]), st.index[k]))
         for r in a:
             compiled.start_point(
                 key, r, np.array(arm.lower), np.array(arm.upper),
-                (CENTRAL_ATTEMPTS, CENTRAL_LOW, CENTRAL_WIDTH), q,
+                (START_WIDTH, float(START_GROWTH)), q,
             )  # fmt: skip
             np.testing.assert_array_equal(q, ref[r])
+    # the start box grows from the central START_WIDTH to the whole box over START_GROWTH
+    mid, half = (arm.lower + arm.upper) / 2, (arm.upper - arm.lower) / 2
+    spread = np.abs(ref - mid) / half
+    assert spread[0].max() <= START_WIDTH and spread[START_GROWTH:].max() > 0.9
 
 
 @pytest.mark.parametrize("name", ["yumi-left", "franka-panda"])
