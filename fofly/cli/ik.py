@@ -51,6 +51,7 @@ _SOLVER_OPTIONS = (
     "num_solutions",
     "min_distance",
     "global_stage",
+    "engine",
 )
 
 
@@ -366,6 +367,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     print(f"{int(success.sum())} of {success.size} target(s) solved{timing} ({robot.name})")
     settings = {k: getattr(args, k) for k in ("seed", *_SOLVER_OPTIONS)}
     settings = {k: v for k, v in settings.items() if v is not None}
+    settings["engine"] = res.settings.get("engine", settings.get("engine"))  # the one that ran
     if args.output is not None:
         _write(args.output, robot, T, Q, pos, ang, res, settings)
     if args.plot is not None:
@@ -456,6 +458,9 @@ def add_parser(sub) -> None:
     s.add_argument("--global-stage", metavar="ALGO", help="a fofly algorithm, e.g. hmfoa")
     s.add_argument("--nearest", metavar="Q", help="order solutions by distance to Q (n numbers)")
     s.add_argument("--x0", metavar="Q", help="warm start (n comma-separated numbers)")
+    s.add_argument(
+        "--engine", metavar="NAME", help="auto (default), numba (compiled) or array (numpy)"
+    )
     o = p.add_argument_group("output")
     o.add_argument("-o", "--output", metavar="FILE", help="write the solutions: .npy/.csv/.json")
     o.add_argument("--plot", metavar="PNG", help="draw the arm at the solutions")

@@ -21,7 +21,8 @@ differ in one function: numpy's ``arctan2`` (vectorised) and the C library's (he
 differ in the last bit, so an attempt decided by its last bits may end differently; each
 engine on its own gives the same solutions for the same seed whatever the batch.
 
-The first call compiles the kernel (a few seconds; cached on disk by numba afterwards).
+The first call in a fresh install compiles the kernel (about 13 s on a 2-core machine); numba
+caches it beside this module, and later processes load it in well under a second.
 """
 
 from __future__ import annotations
@@ -38,8 +39,9 @@ from .sampling import START_GROWTH, START_WIDTH
 
 __all__ = ["pose_jacobian", "run_compiled", "run_targets", "start_point", "stream_key"]
 
-#: With a ``time_limit``, targets run in blocks of ``TIMED_BLOCK`` for ``TIMED_ATTEMPTS``
-#: attempts at a time, the clock read between calls (the kernel cannot read it).
+#: With a ``time_limit``, every target first runs its first attempt; then targets run in blocks
+#: of ``TIMED_BLOCK`` for ``TIMED_ATTEMPTS`` attempts at a time, the clock read between calls
+#: (the kernel cannot read it): the limit is overshot by at most one such block.
 TIMED_BLOCK = 64
 TIMED_ATTEMPTS = 8
 
@@ -160,11 +162,10 @@ def _evaluate(bases, c0, axes, prism, w_pos, T, q, frames, M, J, e):
 
 
 @njit(cache=True, nogil=True)
-def _cholesky_solve(A, b, y):
-    """``y = A^-1 b`` for SPD ``A`` (m, m): the sequence of :func:`fofly.ik.lm._cholesky_solve`."""
+def _cholesky_solve(A, b, y, L, s):
+    """``y = A^-1 b`` for SPD ``A`` (m, m): the sequence of :func:`fofly.ik.lm._cholesky_solve`
+    (``L`` (m, m) and ``s`` (m,) scratch: only the lower triangle of ``L`` is written and read)."""
     m = A.shape[0]
-    L = np.zeros((m, m))
-    s = np.empty(m)
     for j in range(m):
         for i in range(m - j):
             s[i] = A[j + i, j]
@@ -194,7 +195,8 @@ def _workspace(n):
     return (
         np.empty((n, 3, 4)), np.empty((3, 4)), np.empty((3, 4)), np.empty((6, n)),
         np.empty((6, n)), np.empty((6, n)), np.empty(6), np.empty(6), np.empty(6),
-        np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty((m, m)),
+        np.empty(n), np.empty(n), np.empty(n), np.empty(n), np.empty((m, m)), np.empty((m, m)),
+        np.empty(m),
     )  # fmt: skip
 
 
@@ -206,7 +208,7 @@ def _attempt(bases, c0, axes, prism, lo, hi, w_pos, T, q, pos_tol, rot_tol, max_
     stall_every, stall_ratio); ``ws`` the :func:`_workspace`.
     """
     mu_start, mu_min, mu_max, lam0, stall_every, stall_ratio = consts
-    frames, M, Mn, J, Jn, Jm, e, en, y, g, dq, qn, rhs, A = ws
+    frames, M, Mn, J, Jn, Jm, e, en, y, g, dq, qn, rhs, A, L, sc = ws
     n = q.shape[0]
     for j in range(n):
         q[j] = min(max(q[j], lo[j]), hi[j])
@@ -242,7 +244,7 @@ def _attempt(bases, c0, axes, prism, lo, hi, w_pos, T, q, pos_tol, rot_tol, max_
                     A[a, b] = s
             for a in range(6):
                 A[a, a] += lam
-            _cholesky_solve(A, e, y)
+            _cholesky_solve(A, e, y, L, sc)
             for j in range(n):
                 s = Jm[0, j] * y[0] + Jm[1, j] * y[1]
                 for r in range(2, 6):
@@ -257,7 +259,7 @@ def _attempt(bases, c0, axes, prism, lo, hi, w_pos, T, q, pos_tol, rot_tol, max_
                     A[a, b] = s
             for a in range(n):
                 A[a, a] += lam
-            _cholesky_solve(A, rhs, dq)
+            _cholesky_solve(A, rhs, dq, L, sc)
         for j in range(n):
             qn[j] = min(max(q[j] + dq[j], lo[j]), hi[j])
         En, pn, rn = _evaluate(bases, c0, axes, prism, w_pos, T, qn, frames, Mn, Jn, en)
@@ -370,6 +372,7 @@ def run_compiled(job: Job) -> Outcome:
     if job.deadline is None:
         run(0, K, job.attempts)
     else:
+        run(0, K, 1)  # every target's first attempt, whatever the clock says
         while not settled.all() and not timed_out:
             for k0 in range(0, K, TIMED_BLOCK):
                 if time.perf_counter() > job.deadline:

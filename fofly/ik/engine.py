@@ -13,7 +13,8 @@ the selection rule of :mod:`fofly.ik.selection`):
 
 from __future__ import annotations
 
-import importlib.util
+import functools
+import importlib
 from dataclasses import dataclass
 from typing import Any
 
@@ -66,9 +67,15 @@ class Outcome:
     timed_out: bool
 
 
+@functools.cache
 def have_numba() -> bool:
-    """True when numba can be imported (the compiled engine is available)."""
-    return importlib.util.find_spec("numba") is not None
+    """True when numba imports (the compiled engine is available); an installed numba that
+    fails to import (e.g. too old for this numpy) counts as absent."""
+    try:
+        importlib.import_module("numba")
+    except ImportError:
+        return False
+    return True
 
 
 def pick_engine(engine: Any, is_torch: bool) -> str:

@@ -1,4 +1,7 @@
-"""Restart sampling: joint vectors uniform within the limits, keyed by seed, target and attempt.
+"""Restart sampling: joint vectors within the limits, keyed by seed, target and attempt.
+
+Restart ``r`` is uniform in a box around the middle of the limits that grows with ``r`` to
+all of them (``START_WIDTH``, ``START_GROWTH`` below).
 
 Every target ``k`` has its own stream, keyed by ``numpy.random.SeedSequence(seed)`` and the
 target's index (or by ``SeedSequence(seed[k])`` when ``seed`` is a sequence of one seed per

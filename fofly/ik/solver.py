@@ -99,7 +99,8 @@ def solve(
         1e-5 m for a URDF in metres, 1e-5 mm for ``yumi-left``; say 1e-2 there for 1e-5 m)
         and orientation error ``<= rot_tol`` rad, joints within the limits.
     max_iter:
-        Iterations per attempt (a start); an attempt whose damping runs away stops earlier.
+        Iterations per attempt (a start); an attempt stops earlier when its damping runs
+        away or when it fails to halve its cost over 4 iterations (:func:`fofly.ik.lm.stalled`).
     restarts:
         Random starts per target after ``x0`` and the global stage's seed (default 512, or
         ``256 + 32 S`` with ``num_solutions=S``; only hard targets use many), drawn uniformly
@@ -118,7 +119,9 @@ def solve(
         the target's first attempt after ``x0``.
     time_limit:
         Seconds; the search stops when it is spent (targets not yet settled come back with
-        what they have, and then depend on the timing).
+        what they have, and then depend on the timing).  The array engine reads the clock
+        between iterations; the numba engine runs every target's first attempt, then reads
+        it between blocks of 64 targets x 8 attempts (the overshoot is at most one block).
     seed:
         None, an int or a ``SeedSequence`` (target ``k`` draws from stream ``k`` of it), or a
         sequence of K of them (target ``k`` from ``seed[k]``, as target 0 of a call of its

@@ -128,6 +128,7 @@ def test_missing_target_file_and_bad_json_text():
         (["ik", "--xyz", "1", "2", "3", "--quat", "0", "0", "0", "0"], "not all 0"),
         (["ik", "--random", "1", "--global-stage", "nope"], "unknown algorithm 'nope'"),
         (["ik", "--targets", "nope.csv"], "no target file at 'nope.csv'"),
+        (["ik", "--random", "1", "--engine", "fast"], "engine must be one of"),
     ],
 )
 def test_bad_input_exits_2_with_a_message(argv, message, capsys):
@@ -158,6 +159,12 @@ def test_random_targets_solved_printed_and_written(tmp_path, capsys):
         assert main([*argv, "--num-solutions", "2", "-o", str(path)]) == 0
     Q = np.load(tmp_path / "sol.npy")
     assert Q.shape == (2, 2, 7)
+    arr = tmp_path / "array.json"  # the array engine: the same solutions to rounding
+    assert main([*argv, "--num-solutions", "2", "--engine", "array", "-o", str(arr)]) == 0
+    other = json.loads(arr.read_text())
+    assert other["settings"]["engine"] == "array" and doc["settings"]["engine"] == "numba"
+    for k in range(2):
+        np.testing.assert_allclose(other["joints"][k], doc["joints"][k], rtol=0, atol=1e-9)
     with (tmp_path / "sol.csv").open() as fh:
         rows = list(csv.DictReader(fh))
     assert rows[0]["target"] == "0" and float(rows[0]["joint_1"]) == Q[0, 0, 0]

@@ -122,9 +122,13 @@ def test_engine_choice_and_errors(monkeypatch):
 
 def test_time_limit_stops_the_compiled_engine_between_blocks():
     arm = robots.make("yumi-left")
+    fofly.ik.solve(arm, arm.pose(np.zeros(7)), **TOL)  # the engine loaded (or compiled) first
     far = np.eye(4)
     far[:3, 3] = [5000.0, 0.0, 0.0]  # unreachable: every attempt fails
     res = fofly.ik.solve(arm, np.stack([far] * 200), restarts=100_000, time_limit=0.1, **TOL)
     assert res.timed_out and not res.success.any()
     assert res.wall_time < 1.0 and np.all(res.attempts < 100_000)
-    assert np.isfinite(res.joints[:, 0]).all()
+    assert np.all(res.attempts >= 1) and np.isfinite(res.joints[:, 0]).all()
+    # a limit spent before the search starts still gives every target its first attempt
+    res = fofly.ik.solve(arm, np.stack([far] * 3), restarts=10, time_limit=1e-9, **TOL)
+    assert res.timed_out and np.all(res.attempts == 1) and np.isfinite(res.joints[:, 0]).all()
