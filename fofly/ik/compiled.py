@@ -16,12 +16,12 @@ engine).  The algorithm is the array engine's, operation for operation:
 
 A target's attempts run one after another and stop as soon as its solutions are settled:
 no per-step array overhead (the array engine pays ~0.5 ms of numpy calls per iteration, so
-one target took ~5 ms there) and no work on attempts past the answer.  The two engines
+one target takes 5-10 ms there) and no work on attempts past the answer.  The two engines
 differ in one function: numpy's ``arctan2`` (vectorised) and the C library's (here) may
 differ in the last bit, so an attempt decided by its last bits may end differently; each
 engine on its own gives the same solutions for the same seed whatever the batch.
 
-The first call in a fresh install compiles the kernel (about 13 s on a 2-core machine); numba
+The first call in a fresh install compiles the kernel (13-15 s on a 2-core machine); numba
 caches it beside this module, and later processes load it in well under a second.
 """
 
