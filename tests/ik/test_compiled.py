@@ -7,6 +7,7 @@ import sys
 import numpy as np
 import pytest
 import torch
+from helpers.arms import all_arms
 
 import fofly.ik
 import fofly.robots as robots
@@ -16,25 +17,8 @@ from fofly.ik.sampling import START_GROWTH, START_WIDTH, start_points, streams
 
 TOL = dict(pos_tol=1e-2, rot_tol=1e-5)
 
-SLIDER = """<robot name="slider">
-  <link name="base"/><link name="l1"/><link name="l2"/><link name="tool"/>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-    <origin xyz="0 0 0.2"/><axis xyz="0 0 1"/>
-    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
-  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
-    <origin xyz="0.1 0 0" rpy="0 0.3 0"/><axis xyz="0.6 0 0.8"/>
-    <limit lower="-0.2" upper="0.4" effort="1" velocity="1"/></joint>
-  <joint name="j3" type="revolute"><parent link="l2"/><child link="tool"/>
-    <origin xyz="0 0.15 0"/><axis xyz="0 1 0"/>
-    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
-</robot>"""
 
-
-def _arms():
-    return [robots.make(n) for n in sorted(robots.available())] + [robots.from_urdf(SLIDER, "tool")]
-
-
-@pytest.mark.parametrize("arm", _arms(), ids=lambda a: a.name)
+@pytest.mark.parametrize("arm", all_arms(), ids=lambda a: a.name)
 def test_pose_and_jacobian_have_the_fk_kernels_bits(arm):
     """From the public factors, in the FK kernel's order: the same bits as Robot's."""
     fa = arm.factors

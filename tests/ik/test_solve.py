@@ -8,6 +8,7 @@ import time
 import numpy as np
 import pytest
 import torch
+from helpers.arms import SLIDER_URDF
 
 import fofly.ik
 import fofly.robots as robots
@@ -102,6 +103,7 @@ def test_num_solutions_are_distinct_and_nearest_orders_them(solve, arm, targets)
 def test_time_limit_is_honoured(solve, arm):
     far = np.eye(4)
     far[:3, 3] = [5000.0, 0.0, 0.0]
+    solve(arm, arm.pose(np.zeros(7)), **TOL)  # the engine loaded (numba: or compiled) first
     t0 = time.perf_counter()
     res = solve(arm, np.stack([far] * 50), restarts=10_000, time_limit=0.2, **TOL)
     assert time.perf_counter() - t0 < 2.0 and res.timed_out and not res.success.any()
@@ -178,19 +180,7 @@ def test_global_stage_seeds_the_local_solver(solve, arm, targets):
 
 
 def test_a_urdf_arm_in_metres_with_a_prismatic_joint(solve):
-    urdf = """<robot name="slider">
-  <link name="base"/><link name="l1"/><link name="l2"/><link name="tool"/>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-    <origin xyz="0 0 0.2"/><axis xyz="0 0 1"/>
-    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
-  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
-    <origin xyz="0.1 0 0" rpy="0 0.3 0"/><axis xyz="0.6 0 0.8"/>
-    <limit lower="-0.2" upper="0.4" effort="1" velocity="1"/></joint>
-  <joint name="j3" type="revolute"><parent link="l2"/><child link="tool"/>
-    <origin xyz="0 0.15 0"/><axis xyz="0 1 0"/>
-    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
-</robot>"""
-    slider = robots.from_urdf(urdf, "tool")  # 3 joints: the joint-space (n < 6) system
+    slider = robots.from_urdf(SLIDER_URDF, "tool")  # 3 joints: the joint-space (n < 6) system
     q = slider.random_joints(np.random.default_rng(4), 20)
     res = solve(slider, slider.pose(q), seed=0)  # default tolerances: 1e-5 m
     assert res.success.all() and _inside(slider, res.joints)

@@ -5,33 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import torch
+from helpers.arms import all_arms
 
 import fofly.robots as robots
 from fofly.errors import ArgumentValueError
 
-PRISMATIC_URDF = """<robot name="slider">
-  <link name="base"/><link name="l1"/><link name="l2"/><link name="l3"/><link name="tool"/>
-  <joint name="j1" type="revolute"><parent link="base"/><child link="l1"/>
-    <origin xyz="0 0 0.2" rpy="0.1 0 0"/><axis xyz="0 0 1"/>
-    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
-  <joint name="j2" type="prismatic"><parent link="l1"/><child link="l2"/>
-    <origin xyz="0.1 0 0" rpy="0 0.3 0"/><axis xyz="0.6 0 0.8"/>
-    <limit lower="-0.2" upper="0.4" effort="1" velocity="1"/></joint>
-  <joint name="j3" type="revolute"><parent link="l2"/><child link="l3"/>
-    <origin xyz="0 0.15 0" rpy="0 0 0.5"/><axis xyz="0 1 0"/>
-    <limit lower="-2" upper="2" effort="1" velocity="1"/></joint>
-  <joint name="fix" type="fixed"><parent link="l3"/><child link="tool"/>
-    <origin xyz="0.05 0.02 0.1" rpy="0.2 0.1 0"/></joint>
-</robot>"""
-
-
-def _arms():
-    arms = [robots.make(name) for name in sorted(robots.available())]
-    arms.append(robots.from_urdf(PRISMATIC_URDF, "tool", name="slider"))
-    return arms
-
-
-ARMS = _arms()
+ARMS = all_arms()
 
 
 def _fd_jacobian(arm, q, h):
