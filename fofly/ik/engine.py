@@ -13,13 +13,12 @@ the selection rule of :mod:`fofly.ik.selection`):
 
 from __future__ import annotations
 
-import functools
-import importlib
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
+from .._optional import importable, require
 from ..errors import ArgumentValueError, check_choice
 from .sampling import Streams
 
@@ -67,15 +66,9 @@ class Outcome:
     timed_out: bool
 
 
-@functools.cache
 def have_numba() -> bool:
-    """True when numba imports (the compiled engine is available); an installed numba that
-    fails to import (e.g. too old for this numpy) counts as absent."""
-    try:
-        importlib.import_module("numba")
-    except ImportError:
-        return False
-    return True
+    """True when numba imports (the compiled engine is available)."""
+    return importable("numba")
 
 
 def pick_engine(engine: Any, is_torch: bool) -> str:
@@ -88,7 +81,5 @@ def pick_engine(engine: Any, is_torch: bool) -> str:
             raise ArgumentValueError(
                 "engine='numba' takes numpy targets; torch targets run on engine='array'"
             )
-        from .._optional import require
-
         require("numba", "fast", "the compiled IK engine (engine='numba')")
     return engine
