@@ -245,10 +245,7 @@ def _check_values(d: dict[str, Any]) -> None:
         raise ValueError(f"field 'nit' must be in 0 .. max_iter = {d['max_iter']}, got {d['nit']}")
     if math.isnan(d["best_f"]):
         raise ValueError("field 'best_f' is NaN")
-    x = d["best_x"]
-    if not x or not all(
-        isinstance(v, _NUM) and not isinstance(v, bool) and math.isfinite(v) for v in x
-    ):
+    if not _finite_numbers(d["best_x"]):
         raise ValueError("field 'best_x' must be a non-empty list of finite numbers")
     if d["optimum"] is not None and not math.isfinite(d["optimum"]):
         raise ValueError("field 'optimum' must be finite or null")
@@ -256,7 +253,25 @@ def _check_values(d: dict[str, Any]) -> None:
         raise ValueError(f"field 'wall_s' must be a finite time >= 0, got {d['wall_s']}")
 
 
+def _finite_numbers(x: list[Any]) -> bool:
+    """Whether ``x`` is a non-empty list of finite ints and floats (bools are not numbers).
+
+    A finite sum of ints and floats has no NaN or infinity in it: one pass in C for the
+    usual vector, the check value by value only when the sum is not finite (an overflow).
+    """
+    if not x:
+        return False
+    if set(map(type, x)) <= _NUM_TYPES:
+        try:
+            if math.isfinite(sum(x)):
+                return True
+        except OverflowError:  # a huge int
+            pass
+    return all(isinstance(v, _NUM) and not isinstance(v, bool) and math.isfinite(v) for v in x)
+
+
 _NUM = (int, float)
+_NUM_TYPES = {int, float}
 _FIELDS: dict[str, tuple[type, ...]] = {
     "algorithm": (str,),
     "hyper": (dict,),

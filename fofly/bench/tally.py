@@ -285,7 +285,8 @@ class Tally:
 def _digest(r: RunRecord) -> bytes:
     """A digest of what the run computed (:attr:`RunRecord.numbers`), to tell a conflict."""
     h = hashlib.blake2b(digest_size=16)
-    h.update(repr((r.best_f + 0.0, [v + 0.0 for v in r.best_x], r.nfev, r.nit)).encode())
-    h.update(repr(None if r.optimum is None else r.optimum + 0.0).encode())
+    optimum = None if r.optimum is None else r.optimum + 0.0  # + 0.0: -0.0 is 0.0
+    h.update(repr((r.best_f + 0.0, r.nfev, r.nit, optimum)).encode())
+    h.update(cast(Any, np.asarray(r.best_x, dtype=np.float64) + 0.0))
     h.update(cast(Any, np.ascontiguousarray(r.curve, dtype=np.float64)))  # no copy
     return h.digest()

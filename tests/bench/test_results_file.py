@@ -161,6 +161,10 @@ _BOMB = encode_curve(np.zeros(1_000_000))  # 8 MB of zeros in about 8 kB of text
         ({"curve": encode_curve([1.0, 0.5, 0.2, 0.1])}, "does not end at best_f"),
         ({"best_x": []}, "non-empty list of finite numbers"),
         ({"best_x": [0.1, float("inf")]}, "non-empty list of finite numbers"),
+        ({"best_x": [float("-inf"), float("inf")]}, "non-empty list of finite numbers"),
+        ({"best_x": [0.1, float("nan")]}, "non-empty list of finite numbers"),
+        ({"best_x": [0.1, True]}, "non-empty list of finite numbers"),
+        ({"best_x": [0.1, "0.2"]}, "non-empty list of finite numbers"),
         ({"wall_s": -1.0}, "'wall_s' must be a finite time >= 0"),
         ({"seed": -1}, "'seed' must be >= 0"),
         ({"optimum": float("nan")}, "'optimum' must be finite"),
@@ -176,6 +180,14 @@ def test_a_record_with_bad_values_is_refused_naming_its_line(toy, tmp_path, chan
     with pytest.raises(bench.ResultsError, match="line 3 is corrupt"):
         bench.ResultsFile(path).open()
     assert path.read_bytes() == data  # left untouched
+
+
+def test_finite_coordinates_whose_sum_overflows_are_read(toy, tmp_path):
+    path = _file(toy, tmp_path)
+    _edit(path, 3, best_x=[1.5e308, 1.5e308])  # the sum is inf, every value is finite
+    from fofly.bench.results import iter_records
+
+    assert [r.best_x for r in iter_records(path)][1] == [1.5e308, 1.5e308]
 
 
 def test_deeply_nested_json_is_a_corrupt_line_not_a_crash(toy, tmp_path):
