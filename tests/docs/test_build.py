@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -13,17 +10,18 @@ ROOT = Path(__file__).resolve().parents[2]  # needs fofly[docs]: sphinx, myst-pa
 
 
 @pytest.mark.slow
-def test_the_site_builds_without_a_warning(tmp_path):
-    out = tmp_path / "html"
-    env = {
-        **os.environ,
-        "PYTHONPATH": os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]),
-    }
-    cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-q", "-b", "html"]
-    cmd += ["-d", str(tmp_path / "doctrees"), str(ROOT / "docs"), str(out)]
-    proc = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=300)
-    assert proc.returncode == 0, proc.stderr[-4000:]
-    assert proc.stderr.strip() == "", proc.stderr[-4000:]
+@pytest.mark.filterwarnings("ignore:.*Check CHANGES for Sphinx API modifications")
+def test_the_site_builds_without_a_warning(tmp_path, capsys):
+    # in this process (fofly and its dependencies are imported already): sphinx-build's own
+    # entry point, its warnings on stderr and in a file
+    from sphinx.cmd.build import build_main
+
+    out, warnings = tmp_path / "html", tmp_path / "warnings.txt"
+    argv = ["-W", "--keep-going", "-q", "-b", "html", "-w", str(warnings)]
+    rc = build_main([*argv, "-d", str(tmp_path / "doctrees"), str(ROOT / "docs"), str(out)])
+    err = capsys.readouterr().err
+    assert rc == 0, err[-4000:]
+    assert err.strip() == "" and warnings.read_text(encoding="utf-8") == "", err[-4000:]
     pages = {p.stem for p in out.glob("*.html")}
     assert {"index", "api", "problems", "optimisers", "ik", "bench", "spec"} <= pages
     api = (out / "api.html").read_text(encoding="utf-8")
