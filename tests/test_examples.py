@@ -1,21 +1,17 @@
-"""The examples run as a user runs them (a subprocess, from the project root)."""
+"""The examples run as a user runs them (``python examples/...`` from the project root, in
+this process: :func:`helpers.scripts.run_script`)."""
 
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
-from pathlib import Path
 
-ROOT = Path(__file__).resolve().parents[1]
+from helpers.scripts import ROOT, run_script
 
 
-def _run(*args: str) -> str:
-    out = subprocess.run(
-        [sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=300
-    )
-    assert out.returncode == 0, out.stderr
-    return out.stdout
+def _run(script: str, *args: str) -> str:
+    code, out, err = run_script(ROOT / script, *args)
+    assert code == 0, err
+    return out
 
 
 def test_ask_tell_example_reaches_its_target_and_resumes():

@@ -5,18 +5,13 @@
 
 from __future__ import annotations
 
-import contextlib
 import importlib.util
-import io
-import os
 import re
-import runpy
-import sys
 from pathlib import Path
 
 import pytest
+from helpers.scripts import ROOT, run_script
 
-ROOT = Path(__file__).resolve().parents[2]
 BENCHMARKS = sorted((ROOT / "benchmarks").glob("*.py"))
 
 #: Per script: (pattern, least number of matching lines); every group of every match is a
@@ -123,30 +118,6 @@ def _positive_figures(output: str, pattern: str, least: int) -> None:
                 assert float(figure.replace(",", "")) > 0, f"{m.group(0)!r}: {figure} <= 0"
 
 
-def _run(path: Path) -> tuple[int, str, str]:
-    """(exit status, stdout, stderr) of ``python path --smoke``, run in this process (as
-    ``__main__``, from the project root): the scripts import the fofly these tests import,
-    without a fresh interpreter's imports each.  torch's thread count and ``sys.argv`` are
-    restored after."""
-    import torch
-
-    out, err = io.StringIO(), io.StringIO()
-    argv, threads, cwd, code = sys.argv, torch.get_num_threads(), os.getcwd(), 0
-    try:
-        sys.argv = [str(path), "--smoke"]
-        os.chdir(ROOT)
-        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
-            try:
-                runpy.run_path(str(path), run_name="__main__")
-            except SystemExit as exc:
-                code = exc.code if isinstance(exc.code, int) else int(exc.code is not None)
-    finally:
-        sys.argv = argv
-        os.chdir(cwd)
-        torch.set_num_threads(threads)
-    return code, out.getvalue(), err.getvalue()
-
-
 def test_every_benchmark_is_found() -> None:
     assert len(BENCHMARKS) >= 7, BENCHMARKS
 
@@ -154,7 +125,7 @@ def test_every_benchmark_is_found() -> None:
 @pytest.mark.parametrize("path", BENCHMARKS, ids=lambda p: p.name)
 def test_smoke(path: Path) -> None:
     assert path.name in HEADLINES, f"add {path.name}'s headline figures to HEADLINES"
-    code, out, err = _run(path)
+    code, out, err = run_script(path, "--smoke")
     assert code == 0, f"exit {code}\n{out}\n{err}"
     for pattern, least in HEADLINES[path.name]:
         _positive_figures(out, pattern, least)
