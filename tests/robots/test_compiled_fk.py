@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import os
 import subprocess
 import sys
@@ -133,23 +134,40 @@ def test_uncached_kernels_still_give_the_same_bits(monkeypatch):
     np.testing.assert_array_equal(arm.fk(q), before)
 
 
-def test_a_damaged_cache_index_compiles_in_memory_and_solves(tmp_path):
+def test_a_damaged_cache_index_compiles_in_memory_and_gives_the_same_poses(tmp_path):
     """A cut-off write of numba's cache index: the next process warns once and computes the
-    same poses (the cache lives in a folder of the test's own, NUMBA_CACHE_DIR)."""
+    same poses (the cache lives in a folder of the test's own, NUMBA_CACHE_DIR).  The
+    children call the FK kernel as ``Robot.fk`` does, on the YuMi's factors saved here, so
+    that neither imports torch to build the arm."""
+    from fofly import robots
+
+    arm = robots.make("yumi-left")
+    kernel = arm._kernel
+    q = np.full((1, arm.dof), 0.3)
+    np.savez(tmp_path / "arm.npz", bases=kernel._cargs[0], prism=kernel._cprism, q=q)
     script = (
-        "import warnings; warnings.simplefilter('always')\n"
-        "import numpy as np, fofly.robots as r\n"
-        "print(repr(r.make('yumi-left').fk(np.full(7, 0.3))[0, 3]))\n"
+        "import sys, warnings; warnings.simplefilter('always')\n"
+        "import numpy as np\n"
+        "from fofly._jit import call\n"
+        "from fofly.robots import compiled\n"
+        "a = np.load(sys.argv[1]); out = np.empty((1, 4, 4))\n"
+        "call(compiled.pose_rows, a['bases'], a['prism'], a['q'], out)\n"
+        "print(repr(out[0].tolist()))\n"
     )
     env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
 
     def run() -> subprocess.CompletedProcess:
         return subprocess.run(
-            [sys.executable, "-c", script], capture_output=True, text=True, env=env, timeout=300
+            [sys.executable, "-c", script, str(tmp_path / "arm.npz")],
+            capture_output=True,
+            text=True,
+            env=env,
+            timeout=300,
         )
 
     first = run()
     assert first.returncode == 0 and "cache" not in first.stderr, first.stderr
+    assert ast.literal_eval(first.stdout) == arm.fk(q)[0].tolist()  # the bits of Robot.fk
     indexes = list((tmp_path / "cache").rglob("*.nbi"))
     assert indexes
     for path in indexes:
