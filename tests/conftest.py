@@ -74,3 +74,10 @@ def toy():
     """The ``toy`` test algorithm registered in this process for the test."""
     with registered() as name:
         yield name
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """The tests marked ``slow`` first (a stable sort, so each group keeps its order):
+    pytest-xdist hands the tests out in this order, so the long ones start early and the
+    workers finish together instead of one running a long test alone at the end."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import re
 
+import pytest
 from helpers.scripts import ROOT, run_script
 
 
@@ -14,6 +15,7 @@ def _run(script: str, *args: str) -> str:
     return out
 
 
+@pytest.mark.slow
 def test_ask_tell_example_reaches_its_target_and_resumes():
     out = _run("examples/ask_tell.py")
     m = re.search(r"all runs below 1e-08 after (\d+) iterations", out)

@@ -132,6 +132,7 @@ def test_the_core_works_with_every_extra_blocked(tmp_path):
     assert "cma-es" in proc.stdout and "nevergrad" in proc.stdout  # listed, extra or not
 
 
+@pytest.mark.slow
 def test_an_installed_numba_that_fails_to_import_falls_back_with_a_warning(tmp_path):
     """A broken llvmlite (any error on import, not just ImportError): the IK solver and the FK
     run on the numpy engine, with one warning saying why."""

@@ -76,6 +76,7 @@ def test_the_0_1_readme_plugin_passes_check_algorithm(legacy_plugin):
     assert algo.nfev.tolist() == [16, 16]
 
 
+@pytest.mark.slow
 def test_the_0_1_readme_plugin_runs_in_the_bench(legacy_plugin, tmp_path):
     grid = bench.build_grid(["legacy-random-search", "foa"], ["Sphere:dim=3"], runs=2, max_iter=3)
     for where, kw in (("inline", {"workers": 1}), ("process", {"workers": 2})):

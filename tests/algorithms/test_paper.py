@@ -48,6 +48,7 @@ def test_hmfoa_reaches_exactly_zero_on_origin_optimum_functions(function):
     assert res.history[:, 0].min() > 1.0  # ... from a random start far from it
 
 
+@pytest.mark.slow
 def test_hmfoa_reproduces_the_papers_rosenbrock_zero_only_with_a_scalar_rand5():
     """docs/spec.md §7, §10.2: the paper reports 0 (std 0): the scalar rand5 restarts search
     the box diagonal, which holds (1, ..., 1); the translation-fair vectors end near 28."""
@@ -57,6 +58,7 @@ def test_hmfoa_reproduces_the_papers_rosenbrock_zero_only_with_a_scalar_rand5():
     assert ((fair.fun > 20.0) & (fair.fun < 29.0)).all()  # f(0) = 29, f(1, ..., 1) = 0
 
 
+@pytest.mark.slow
 def test_hmfoa_stalls_far_from_zero_on_the_shifted_sphere():
     """docs/spec.md §7: the personal bests collapse, Delta = 0, and nothing moves any more."""
     problem = fofly.make("ShiftedSphere", dim=D)

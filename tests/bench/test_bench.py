@@ -197,6 +197,7 @@ def test_pending_cells_keeps_only_missing_seeds(toy):
     assert [c.seeds for c in todo] == [(0, 2), (0, 1, 2), (0, 1, 2)]
 
 
+@pytest.mark.slow
 def test_cli_in_process_local_processes_and_dask_agree(toy, tmp_path):
     import dask
     from distributed import LocalCluster
@@ -259,6 +260,7 @@ def _records_in(path: Path) -> int:
         return 0
 
 
+@pytest.mark.slow
 def test_killed_bench_rerun_gives_the_uninterrupted_report(tmp_path):
     args = ["bench", "-a", "foa", "lgms-foa", "-p", *SMALL, "--runs", "3", "--batch", "1"]
     args += ["--max-iter", "800", "--in-process", "-q"]

@@ -172,6 +172,7 @@ def _check_failure(err: CellError, where: str) -> None:
     assert err.cell.problem.id == "fofly/ScriptExploding-v0"
 
 
+@pytest.mark.slow
 def test_a_script_problem_travels_to_local_workers_and_a_failure_keeps_its_message(
     script_problems, tmp_path, capsys
 ):

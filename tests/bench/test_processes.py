@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 
 import psutil
+import pytest
 
 from fofly import bench
 
@@ -56,6 +57,7 @@ def _eof_within(stream, timeout: float) -> bool:
     return done.wait(timeout)
 
 
+@pytest.mark.slow
 def test_sigkill_of_the_bench_ends_its_workers(tmp_path):
     path = tmp_path / "r.jsonl"
     proc = _bench(path, "--workers", "2")
@@ -79,6 +81,7 @@ def test_sigkill_of_the_bench_ends_its_workers(tmp_path):
             proc.kill()
 
 
+@pytest.mark.slow
 def test_sigterm_is_handled_like_ctrl_c(tmp_path):
     path = tmp_path / "r.jsonl"
     proc = _bench(path, "--in-process")
@@ -139,6 +142,7 @@ def test_a_worker_importing_the_script_gets_one_clear_error(tmp_path):
     assert "BrokenProcessPool" not in done.stderr
 
 
+@pytest.mark.slow
 def test_a_guarded_script_runs_its_pool(tmp_path):
     done = _script(tmp_path, 'if __name__ == "__main__":  # as in the README')
     assert done.returncode == 0, done.stderr

@@ -163,6 +163,7 @@ def test_shifted_table_shows_the_unshifted_value_beside():
     assert t.rows[2][2:] == ["1.001 [6.000e-04]"]
 
 
+@pytest.mark.slow
 def test_report_files_do_not_depend_on_record_order(tmp_path):
     recs = _table_records()
     a, b = tmp_path / "a", tmp_path / "b"

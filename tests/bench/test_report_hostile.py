@@ -137,6 +137,7 @@ def test_the_escaping_leaves_fofly_s_own_names_alone():
 # --------------------------------------------------------------------------- memory
 
 
+@pytest.mark.slow
 def test_curves_that_inflate_report_in_bounded_memory(tmp_path):
     """12 records of 10 M-point constant curves: 1.9 MB of file, 0.96 GB of curves."""
     n = MAX_ITER
@@ -204,6 +205,7 @@ def _big_file(path, records=83_455):
             fh.write(json.dumps(base) + "\n")
 
 
+@pytest.mark.slow
 def test_a_100_mib_results_file_reports_in_under_1_gib(tmp_path):
     path = tmp_path / "big.jsonl"
     _big_file(path)
@@ -247,6 +249,7 @@ def test_a_tally_gives_the_statistics_of_the_whole_records():
 # --------------------------------------------------------------------------- files
 
 
+@pytest.mark.slow
 def test_a_full_disk_is_an_error_and_no_file_is_left_cut(tmp_path):
     res = _write(tmp_path / "r.jsonl", [_rec("foa", s, 1.0 + s) for s in range(3)])
     rep = tmp_path / "rep"

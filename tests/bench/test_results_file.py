@@ -41,6 +41,7 @@ _CHILD = textwrap.dedent(
 )
 
 
+@pytest.mark.slow
 def test_concurrent_benches_on_a_new_file_lose_no_run(tmp_path):
     n, rounds = 4, 3
     procs = [

@@ -142,6 +142,7 @@ def test_good_files_still_read_exactly(tmp_path):
 
 
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc/self/status")
+@pytest.mark.slow
 def test_a_million_row_csv_bad_in_its_last_row_is_one_line_in_bounded_memory(tmp_path):
     """Before: 38 MB of stderr (the whole array in the message) and +707 MB.  Now the CSV is
     streamed and the first bad row stops it: one line, within 256 MiB over the process's
@@ -177,6 +178,7 @@ def test_a_million_row_csv_bad_in_its_last_row_is_one_line_in_bounded_memory(tmp
 
 
 # -- -o: replaced whole or not at all ---------------------------------------------------------
+@pytest.mark.slow
 def test_a_full_disk_leaves_the_old_output_whole(tmp_path):
     """A 2 kB file-size limit in a child process stands in for a full disk: exit 2 with a
     message, the old .json / .csv / .npy untouched, no temporary left."""
@@ -274,6 +276,7 @@ def test_engine_loading_is_reported_on_its_own_line(capsys):
     assert re.fullmatch(r"\d of 2 target\(s\) solved in [0-9.e+-]+ ms \(franka-panda\)", lines[-1])
 
 
+@pytest.mark.slow
 def test_the_solve_time_excludes_importing_the_engine():
     """In a fresh process the numba engine's import (and cache load or compile) takes far
     longer than solving one target: it is on the loading line, not in the solve time."""

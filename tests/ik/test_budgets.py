@@ -187,6 +187,7 @@ def _child(code: str, **kw):
     )  # fmt: skip
 
 
+@pytest.mark.slow
 def test_100000_targets_with_a_time_limit_run_in_bounded_time_and_memory():
     code = """
     import resource, sys, time, numpy as np
@@ -213,6 +214,7 @@ def test_100000_targets_with_a_time_limit_run_in_bounded_time_and_memory():
         assert int(solved) > 0, engine  # it solved 0 (array engine)
 
 
+@pytest.mark.slow
 def test_ctrl_c_stops_a_long_solve_within_a_second_in_both_engines():
     code = """
     import os, time, numpy as np, fofly.ik, fofly.robots as robots

@@ -134,6 +134,7 @@ def test_uncached_kernels_still_give_the_same_bits(monkeypatch):
     np.testing.assert_array_equal(arm.fk(q), before)
 
 
+@pytest.mark.slow
 def test_a_damaged_cache_index_compiles_in_memory_and_gives_the_same_poses(tmp_path):
     """A cut-off write of numba's cache index: the next process warns once and computes the
     same poses (the cache lives in a folder of the test's own, NUMBA_CACHE_DIR).  The
