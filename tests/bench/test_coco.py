@@ -57,11 +57,18 @@ def test_coco_records_what_fofly_computes(run):
 
 @pytest.mark.slow
 def test_cocopp_post_processes_the_data(run, tmp_path):
-    # cocopp's quickest settings: few bootstrap samples, no SVG, no per-function ECDFs
+    # cocopp's quickest settings: few bootstrap samples, no SVG, no per-function ECDFs, no
+    # scatter plot of the two algorithms' run lengths (it reads the same data the ECDFs and
+    # tables read, for a tenth of the time)
     fast = ["--in-a-hurry=1000", "--no-svg", "--no-rld-single-fcts"]
     folders = [str(run / "CMA-ES"), str(run / "FOA")]
+    code = (
+        "import sys, cocopp\n"
+        "cocopp.genericsettings.isScatter = False\n"
+        "cocopp.main(sys.argv[1:])\n"
+    )
     proc = subprocess.run(
-        [sys.executable, "-m", "cocopp", *fast, "-o", str(tmp_path / "pp"), *folders],
+        [sys.executable, "-c", code, *fast, "-o", str(tmp_path / "pp"), *folders],
         capture_output=True,
         text=True,
         cwd=tmp_path,
