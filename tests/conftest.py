@@ -77,7 +77,13 @@ def toy():
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
-    """The tests marked ``slow`` first (a stable sort, so each group keeps its order):
-    pytest-xdist hands the tests out in this order, so the long ones start early and the
-    workers finish together instead of one running a long test alone at the end."""
-    items.sort(key=lambda item: item.get_closest_marker("slow") is None)
+    """The modules with the most tests marked ``slow`` first, each module's tests kept in
+    their order (a stable sort).  pytest-xdist hands whole modules out in this order
+    (``--dist loadscope`` in pyproject.toml: a module's fixtures are made once), so the long
+    ones start early and the workers finish together instead of one running a long module
+    alone at the end."""
+    slow: dict[str, int] = {}
+    for item in items:
+        key = item.nodeid.split("::")[0]
+        slow[key] = slow.get(key, 0) + (item.get_closest_marker("slow") is not None)
+    items.sort(key=lambda item: -slow[item.nodeid.split("::")[0]])

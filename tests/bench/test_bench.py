@@ -278,7 +278,7 @@ def test_killed_bench_rerun_gives_the_uninterrupted_report(tmp_path):
             proc.kill()
     n = _records_in(killed)
     assert 3 <= n < 12
-    assert subprocess.run(_cli([*args, "-o", str(killed)]), check=False).returncode == 0
+    assert main([*args, "-o", str(killed)]) == 0  # the same command, rerun (in this process)
     assert main([*args, "-o", str(whole)]) == 0  # the uninterrupted run
     assert _records_in(killed) == _records_in(whole) == 12
     reports = {}

@@ -63,9 +63,7 @@ def test_cocopp_post_processes_the_data(run, tmp_path):
     fast = ["--in-a-hurry=1000", "--no-svg", "--no-rld-single-fcts"]
     folders = [str(run / "CMA-ES"), str(run / "FOA")]
     code = (
-        "import sys, cocopp\n"
-        "cocopp.genericsettings.isScatter = False\n"
-        "cocopp.main(sys.argv[1:])\n"
+        "import sys, cocopp\ncocopp.genericsettings.isScatter = False\ncocopp.main(sys.argv[1:])\n"
     )
     proc = subprocess.run(
         [sys.executable, "-c", code, *fast, "-o", str(tmp_path / "pp"), *folders],
@@ -113,7 +111,7 @@ def test_the_executors_give_the_same_numbers(run, tmp_path, monkeypatch):
 
 
 @pytest.mark.slow
-def test_a_killed_suite_resumes_without_duplicates(tmp_path):
+def test_a_killed_suite_resumes_without_duplicates(tmp_path, monkeypatch):
     """SIGKILL part-way, then the same command: every problem once, with the numbers of an
     uninterrupted run; cocopp reads the result."""
     out = tmp_path / "exdata"
@@ -134,7 +132,8 @@ def test_a_killed_suite_resumes_without_duplicates(tmp_path):
         proc.wait()
     done = len(list(out.glob("FOA/*/fofly-run.json")))
     assert 2 <= done < 18  # killed part-way
-    assert subprocess.run(command(out), cwd=tmp_path, timeout=300).returncode == 0
+    monkeypatch.chdir(tmp_path)
+    assert main(command(out)[3:]) == 0  # the same command, rerun (in this process)
     records = coco.read_info(out / "FOA")
     keys = [(r.function, r.dim, r.instance) for r in records]
     assert keys == [(f, d, i) for f in (1, 2, 3) for d in (2, 5) for i in (1, 2, 3)]
