@@ -342,7 +342,7 @@ def _energies(solver: Any, population: np.ndarray) -> Any:
         response = ch.replay.pop(0)
     else:
         response = yield np.array(parameters_pop[0:S], dtype=np.float64)
-    calc_energies = np.squeeze(list(np.atleast_1d(response)))
+    calc_energies = np.squeeze(np.atleast_1d(response))  # scipy's values, without a list
     if calc_energies.size != S:
         raise RuntimeError(
             "The vectorized function must return an array of shape (S,) when given an "
