@@ -42,7 +42,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .._jit import call, jit
-from ..robots.compiled import pose_jacobian
+from ..robots.compiled import pose_jacobian, pose_rows
 from .engine import Job, Outcome
 from .lm import (
     LAMBDA_0,
@@ -59,7 +59,7 @@ from .mask import parse_mask
 from .sampling import START_GROWTH, START_WIDTH, start_box
 from .selection import PATIENCE
 
-__all__ = ["monotonic", "run_compiled", "run_targets", "start_point", "stream_key"]
+__all__ = ["monotonic", "run_compiled", "run_one", "run_targets", "start_point", "stream_key"]
 
 #: The kernel reads a monotonic clock before every attempt (:func:`monotonic`) and returns to
 #: Python after at most ``YIELD_S`` seconds (plus the attempt under way), so a KeyboardInterrupt
@@ -445,6 +445,85 @@ def _chain_arrays(robot: Any) -> tuple[Any, ...]:
     return chain
 
 
+_KERNEL_ARGS: weakref.WeakKeyDictionary[Any, dict[Any, tuple[Any, ...]]] = (
+    weakref.WeakKeyDictionary()
+)
+_MASKS: dict[Any, tuple[Any, ...]] = {}  # a Mask -> its kernel arguments (mode, scale, counted)
+
+
+def _kernel_chain(robot: Any, S: int, circular: Any) -> tuple[tuple[Any, ...], np.ndarray]:
+    """(the chain's kernel arguments with the start box of ``S`` solutions, the joints compared
+    on the circle), built once per robot and kind of call."""
+    per = _KERNEL_ARGS.get(robot)
+    if per is None:
+        per = _KERNEL_ARGS[robot] = {}
+    key = (S > 1, None if circular is None else np.asarray(circular, np.bool_).tobytes())
+    hit = per.get(key)
+    if hit is None:
+        chain = _chain_arrays(robot)
+        lo, hi = (np.array(b, np.float64, order="C") for b in start_box(robot, circular, S))
+        chain = (*chain[:4], lo, hi, *chain[6:])  # the start box depends on S and circular
+        circ = np.array(chain[8] if circular is None else circular, np.bool_, order="C")
+        hit = per[key] = (chain, circ)
+    return hit
+
+
+def _mask_args(mask: Any) -> tuple[Any, ...]:
+    """The kernel's ``mk`` argument for a :class:`fofly.ik.mask.Mask` (None: the whole pose)."""
+    mask = parse_mask(None) if mask is None else mask
+    mk = _MASKS.get(mask)
+    if mk is None:
+        if len(_MASKS) >= 256:
+            _MASKS.clear()
+        mk = _MASKS[mask] = (
+            np.int64(mask.mode),
+            np.array(mask.scale, np.float64, order="C"),
+            np.array(mask.counted, np.float64, order="C"),
+        )
+    return mk
+
+
+def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
+    """The kernel's per-target state, in three blocks: (next_a, count, iters, evals, last_new,
+    cap) int64, (chosen (K, S, n) NaN, best_q (K, n) NaN, best_E inf, spent ``spent0``)
+    float64, (settled, expired) bool; ``cap`` is left for the caller to fill."""
+    ints = np.zeros((6, K), np.int64)
+    ints[4].fill(-1)  # last_new: the attempt of each target's latest solution
+    m, nK = K * S * n, K * n
+    floats = np.empty(m + nK + 2 * K)
+    floats[: m + nK].fill(np.nan)
+    floats[m + nK : m + nK + K].fill(np.inf)
+    floats[m + nK + K :].fill(spent0)
+    chosen = floats[:m].reshape(K, S, n)
+    best_q = floats[m : m + nK].reshape(K, n)
+    best_E, spent = floats[m + nK : m + nK + K], floats[m + nK + K :]
+    flags = np.zeros((2, K), np.bool_)
+    return (*ints, chosen, best_q, best_E, spent, flags[0], flags[1])
+
+
+def _drive(
+    args: tuple[Any, ...], K: int, cap: Any, spent: Any, timeout: float, expired: Any,
+    circ: Any, mk: Any, last_new: Any, deadline: float | None,
+) -> bool:  # fmt: skip
+    """Call the kernel until every target is settled (True: the deadline stopped it first).
+
+    The kernel returns to Python at least every :data:`YIELD_S` seconds (a KeyboardInterrupt
+    is raised then) and is called again where it stopped; no attempt starts after the
+    deadline."""
+    k0 = 0
+    while k0 < K:
+        remaining = YIELD_S
+        if deadline is not None:
+            remaining = min(remaining, deadline - time.perf_counter())
+            if remaining <= 0.0:
+                return True
+        k0 = call(
+            run_targets, *args, k0, K, cap, spent, timeout, expired, remaining, circ, mk,
+            last_new, PATIENCE,
+        )  # fmt: skip
+    return False
+
+
 def run_compiled(job: Job) -> Outcome:
     """Solve ``job`` with the compiled kernel (numpy targets).
 
@@ -454,60 +533,71 @@ def run_compiled(job: Job) -> Outcome:
     """
     robot = job.robot
     K, n, S = job.num_targets, robot.dof, job.num_solutions
-    chain = _chain_arrays(robot)
-    lo, hi = (np.array(b, np.float64, order="C") for b in start_box(robot, job.circular, S))
-    chain = (*chain[:4], lo, hi, *chain[6:])  # the start box depends on S and circular
-    circ = np.array(chain[8] if job.circular is None else job.circular, np.bool_, order="C")
-    mask = job.mask if job.mask is not None else parse_mask(None)
-    mk = (
-        np.int64(mask.mode),
-        np.array(mask.scale, np.float64, order="C"),
-        np.array(mask.counted, np.float64, order="C"),
-    )
+    chain, circ = _kernel_chain(robot, S, job.circular)
+    mk = _mask_args(job.mask)
     # fresh writable copies: numba compiles one specialisation per array flag set
     T = np.array(job.targets[:, :3, :], np.float64, order="C")
     st = job.streams
     keys = np.array(st.keys, np.uint64, order="C")
     index = np.array(st.index, np.uint64, order="C")
     fixed = np.array(job.fixed, np.float64, order="C")
-    counters = np.zeros((4, K), np.int64)  # next_a, count, iters, evals
-    next_a, count, iters, evals = counters
-    chosen = np.empty((K, S, n))
-    chosen.fill(np.nan)
-    best_q = np.empty((K, n))
-    best_q.fill(np.nan)
-    best_E = np.empty(K)
-    best_E.fill(np.inf)
-    flags = np.zeros((2, K), np.bool_)  # settled, expired
-    settled, expired = flags
-    last_new = np.full(K, -1, np.int64)  # the attempt of each target's latest solution
+    next_a, count, iters, evals, last_new, cap, chosen, best_q, best_E, spent, settled, expired = (
+        _state(K, S, n, job.spent)
+    )
     if job.cap is None:
-        cap = np.empty(K, np.int64)
         cap.fill(job.attempts)
     else:
-        cap = np.array(job.caps(), np.int64, order="C")
-    spent = np.empty(K)
-    spent.fill(job.spent)
+        cap[:] = job.caps()
     timeout = math.inf if job.timeout is None else float(job.timeout)
     args = (
         *chain, T, keys, index, fixed, job.restarts, S, job.min_distance, job.pos_tol,
         job.rot_tol, job.max_iter, _BOX, _CONSTS, next_a, count, chosen, best_q, best_E,
         iters, evals, settled,
     )  # fmt: skip
-    timed_out = False
-    k0 = 0
-    while k0 < K:
-        remaining = YIELD_S
-        if job.deadline is not None:
-            remaining = min(remaining, job.deadline - time.perf_counter())
-            if remaining <= 0.0:
-                timed_out = True
-                break
-        k0 = call(
-            run_targets, *args, k0, K, cap, spent, timeout, expired, remaining, circ, mk,
-            last_new, PATIENCE,
-        )  # fmt: skip
+    timed_out = _drive(args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline)
     return Outcome(
         chosen, count, best_q, iters, evals, next_a, timed_out or bool(expired.any()),
         expired=expired,
     )  # fmt: skip
+
+
+_NO_FIXED: dict[int, np.ndarray] = {}  # n -> (1, 0, n): no fixed attempt
+
+
+def run_one(
+    robot: Any, T: np.ndarray, keys: np.ndarray, index: np.ndarray, restarts: int,
+    attempts: int, min_distance: float, pos_tol: float, rot_tol: float, max_iter: int,
+    mask: Any, circular: Any, deadline: float | None, timeout: float | None,
+) -> tuple[Outcome, np.ndarray]:  # fmt: skip
+    """:func:`run_compiled` of one target (1, 4, 4) with one solution and no fixed attempt
+    (the short path of :func:`fofly.ik.solve`), and the end pose (1, 4, 4) of its slot (the
+    solution, else the best attempt; NaN when none started) from the FK kernel that
+    :meth:`fofly.robots.Robot.pose` runs.  ``keys`` (1, 2) / ``index`` (1,) its stream
+    (C-contiguous, writable, read only here), ``attempts`` the attempts it may start."""
+    n = robot.dof
+    chain, circ = _kernel_chain(robot, 1, circular)
+    mk = _mask_args(mask)
+    fixed = _NO_FIXED.get(n)
+    if fixed is None:
+        fixed = _NO_FIXED[n] = np.zeros((1, 0, n))
+    next_a, count, iters, evals, last_new, cap, chosen, best_q, best_E, spent, settled, expired = (
+        _state(1, 1, n, 0.0)
+    )
+    cap[0] = attempts
+    args = (
+        *chain, np.array(T[:, :3, :], np.float64, order="C"), keys, index, fixed, restarts,
+        1, min_distance, pos_tol, rot_tol, max_iter, _BOX, _CONSTS, next_a, count, chosen,
+        best_q, best_E, iters, evals, settled,
+    )  # fmt: skip
+    tmo = math.inf if timeout is None else timeout
+    timed_out = _drive(args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline)
+    if count[0] == 0:
+        chosen[0, 0] = best_q[0]  # no solution: the best attempt, for a look
+    M = np.empty((1, 4, 4))
+    if not math.isnan(chosen.item(0)):
+        call(pose_rows, chain[0], chain[3], chosen.reshape(1, n), M)
+    out = Outcome(
+        chosen, count, best_q, iters, evals, next_a, timed_out or bool(expired[0]),
+        expired=expired,
+    )  # fmt: skip
+    return out, M

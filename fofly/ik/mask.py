@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import ArgumentTypeError, ArgumentValueError
 
-__all__ = ["MASK_NAMES", "Mask", "masked_errors", "parse_mask"]
+__all__ = ["FULL_MASK", "MASK_NAMES", "Mask", "masked_errors", "parse_mask"]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 #: The mask names ``parse_mask`` knows.
@@ -64,20 +64,30 @@ class Mask:
         """(6,) 1.0 where the weight is positive (the axis counts in the errors), else 0.0."""
         return (np.asarray(self.weights, np.float64) > 0).astype(np.float64)
 
+    @property
+    def counts_position(self) -> bool:
+        """True when a position axis counts (a target beyond the reach bound is unreachable)."""
+        w = self.weights
+        return w[0] > 0 or w[1] > 0 or w[2] > 0
+
     def describe(self) -> str:
         return self.name or "(" + ", ".join(f"{w:g}" for w in self.weights) + ")"
+
+
+#: The whole pose (``mask=None`` or ``"full"``).
+FULL_MASK = Mask((1.0,) * 6, -1, "full")
 
 
 def parse_mask(mask: Any) -> Mask:
     """``mask=`` of :func:`fofly.ik.solve` (None, a name or six weights), checked."""
     if mask is None:
-        return Mask((1.0,) * 6, -1, "full")
+        return FULL_MASK
     if isinstance(mask, Mask):
         return mask
     if isinstance(mask, str):
         key = mask.strip().lower()
         if key == "full":
-            return Mask((1.0,) * 6, -1, "full")
+            return FULL_MASK
         if key in ("position", "xyz"):
             return Mask((1.0, 1.0, 1.0, 0.0, 0.0, 0.0), -1, "position")
         if key.startswith("xyz+") and key.endswith("-axis") and key[4:-5] in _AXES:

@@ -14,12 +14,13 @@ import numpy as np
 from .._arrays import is_torch
 from .._seeding import Seed, TargetSeeds, target_seeds
 from ..errors import ArgumentTypeError, ArgumentValueError, check_int, check_real
-from ..robots.robot import rigid_errors
+from ..robots.robot import Robot, rigid_errors
 from ..robots.targets import ORTHONORMAL_TOL, check_target
+from . import engine as _engine
 from ._backend import backend_for
 from .engine import Job, Outcome, pick_engine
 from .lm import clip_bounds, wrap_turn
-from .mask import masked_errors, parse_mask
+from .mask import FULL_MASK, masked_errors, parse_mask
 from .result import IKResult
 from .sampling import Streams, streams
 from .selection import circular_joints, order_by_distance, turn_nearest
@@ -52,6 +53,8 @@ _ROBOTS: dict[str, tuple[Any, Any]] = {}  # registered name -> (registry object,
 def _robot(robot: Any) -> Any:
     """A Robot from a Robot or a registered name; a name's robot is built once and reused
     while the registry hands out the same factory for it (a re-registration rebuilds it)."""
+    if type(robot) is Robot:
+        return robot
     if not isinstance(robot, str):
         from ..robots import resolve
 
@@ -91,64 +94,100 @@ def reach_bound(robot: Any) -> float:
     return float(np.sum(np.where(prism, lin, rev)))
 
 
-_REACH: weakref.WeakKeyDictionary[Any, float] = weakref.WeakKeyDictionary()
+class _Consts:
+    """Per-robot constants of the per-call path, built once per robot (a robot is immutable):
+    the projection box (:func:`fofly.ik.lm.clip_bounds`), the continuous and circular joints,
+    the reach bound (with a relative margin of 1e-9), the limits."""
+
+    __slots__ = (
+        "circ",
+        "clip",
+        "clip_lists",
+        "cont",
+        "cont_any",
+        "lower",
+        "reach",
+        "upper",
+        "wide",
+    )
+
+    def __init__(self, robot: Any) -> None:
+        self.clip = clip_bounds(robot)
+        self.clip_lists = (self.clip[0].tolist(), self.clip[1].tolist())
+        self.cont = np.asarray(robot.continuous, dtype=bool)
+        self.cont_any = bool(self.cont.any())
+        self.circ = circular_joints(robot)
+        self.wide = self.circ & ~self.cont  # moved by whole turns toward ``nearest``
+        self.reach = reach_bound(robot) * (1.0 + 1e-9)
+        self.lower = np.asarray(robot.lower, np.float64)
+        self.upper = np.asarray(robot.upper, np.float64)
 
 
-def _reach(robot: Any) -> float:
-    r = _REACH.get(robot)
-    if r is None:
-        r = _REACH[robot] = reach_bound(robot) * (1.0 + 1e-9)
-    return r
+_CONSTS: weakref.WeakKeyDictionary[Any, _Consts] = weakref.WeakKeyDictionary()
 
 
-_BOUNDS: weakref.WeakKeyDictionary[Any, tuple[np.ndarray, np.ndarray]] = weakref.WeakKeyDictionary()
+def _consts(robot: Any) -> _Consts:
+    c = _CONSTS.get(robot)
+    if c is None:
+        c = _CONSTS[robot] = _Consts(robot)
+    return c
 
 
-def _bounds(robot: Any) -> tuple[np.ndarray, np.ndarray]:
-    b = _BOUNDS.get(robot)
-    if b is None:
-        b = _BOUNDS[robot] = clip_bounds(robot)
-    return b
+_MEMORY: list[int] = []  # the limit on the result's bytes, read once per process
 
 
 def _max_solutions(K: int, n: int) -> int:
     """The largest ``num_solutions`` whose result arrays fit in :data:`MAX_RESULT_BYTES` (and
     in a quarter of the machine's memory where it can be read)."""
-    limit = MAX_RESULT_BYTES
-    try:
-        limit = min(limit, os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 4)
-    except (AttributeError, ValueError, OSError):
-        pass
-    return int(limit // (4 * K * (n + 2) * 8))
+    if not _MEMORY:
+        limit = MAX_RESULT_BYTES
+        try:
+            limit = min(limit, os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES") // 4)
+        except (AttributeError, ValueError, OSError):
+            pass
+        _MEMORY.append(limit)
+    return int(_MEMORY[0] // (4 * K * (n + 2) * 8))
 
 
 def _check_targets(targets: Any) -> np.ndarray:
-    """:func:`fofly.robots.check_target` with a short path for one float64 numpy pose (the
-    same tests on Python floats; any failure goes through the full check for its message)."""
-    if type(targets) is np.ndarray and targets.shape == (4, 4) and targets.dtype == np.float64:
-        a = targets.tolist()
-        r0, r1, r2, last = a[0], a[1], a[2], a[3]
+    """:func:`fofly.robots.check_target` with a short path for one float64 numpy pose, (4, 4)
+    or (1, 4, 4) (the same tests on Python floats, the orthonormality within half the
+    tolerance; any failure goes through the full check for its message)."""
+    if (
+        type(targets) is np.ndarray
+        and targets.size == 16
+        and targets.dtype == np.float64
+        and targets.shape[-2:] == (4, 4)
+    ):
+        r0, r1, r2, last = targets.reshape(4, 4).tolist()
         tol = ORTHONORMAL_TOL
-        ok = all(math.isfinite(v) for row in a for v in row)
-        ok = ok and max(abs(last[0]), abs(last[1]), abs(last[2]), abs(last[3] - 1.0)) <= tol
+        h = tol * 0.5
+        # NaN or inf anywhere makes the sum NaN or inf (so does an overflow: the full check)
+        ok = math.isfinite(sum(r0) + sum(r1) + sum(r2) + sum(last))
+        ok = ok and abs(last[0]) <= tol and abs(last[1]) <= tol and abs(last[2]) <= tol
+        ok = ok and abs(last[3] - 1.0) <= tol
         if ok:
-            c = [(r0[j], r1[j], r2[j]) for j in range(3)]  # the rotation's columns
-            for i in range(3):
-                for j in range(3):
-                    d = c[i][0] * c[j][0] + c[i][1] * c[j][1] + c[i][2] * c[j][2]
-                    ok = ok and abs(d - (1.0 if i == j else 0.0)) <= tol * 0.5
-            det = (
-                r0[0] * (r1[1] * r2[2] - r1[2] * r2[1])
-                - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0])
-                + r0[2] * (r1[0] * r2[1] - r1[1] * r2[0])
+            a, b, c = r0[0], r1[0], r2[0]  # the rotation's columns
+            d, e, f = r0[1], r1[1], r2[1]
+            g, i, j = r0[2], r1[2], r2[2]
+            ok = (
+                abs((a * a + b * b + c * c) - 1.0) <= h
+                and abs((d * d + e * e + f * f) - 1.0) <= h
+                and abs((g * g + i * i + j * j) - 1.0) <= h
+                and abs(a * d + b * e + c * f) <= h
+                and abs(a * g + b * i + c * j) <= h
+                and abs(d * g + e * i + f * j) <= h
             )
-            ok = ok and abs(det - 1.0) <= tol * 0.5  # within the full check's tolerance
+            det = a * (e * j - i * f) - d * (b * j - i * c) + g * (b * f - e * c)
+            ok = ok and abs(det - 1.0) <= h  # within the full check's tolerance
         if ok:
             return targets.copy()
     return check_target(targets, name="targets")
 
 
-_KEYS: dict[int, tuple[np.ndarray, Any]] = {}  # int seed -> (restart key (2,), entropy)
+#: int seed -> (restart key (2,), entropy, the streams of one target); the streams are shared
+#: by the calls of one seed and read only
+_KEYS: dict[int, tuple[np.ndarray, Any, Streams]] = {}
 
 
 def _streams(seed: Any, K: int) -> Streams:
@@ -158,13 +197,161 @@ def _streams(seed: Any, K: int) -> Streams:
         hit = _KEYS.get(seed)
         if hit is None:
             ss = np.random.SeedSequence(seed)
-            hit = (ss.generate_state(2, np.uint64), ss.entropy)
+            key = ss.generate_state(2, np.uint64)
+            one = Streams(key.reshape(1, 2), np.zeros(1, np.uint64), ss.entropy)  # K = 1
+            hit = (key, ss.entropy, one)
             if len(_KEYS) >= 4096:
                 _KEYS.clear()
             _KEYS[seed] = hit
-        key, entropy = hit
+        key, entropy, one = hit
+        if K == 1:
+            return one
         return Streams(np.broadcast_to(key, (K, 2)), np.arange(K, dtype=np.uint64), entropy)
     return streams(target_seeds(seed, K), K)
+
+
+def _errors(
+    robot: Any, joints: np.ndarray, T: np.ndarray, mk: Any
+) -> tuple[np.ndarray, np.ndarray]:
+    """(position, orientation) errors (K, S) of the filled slots of ``joints`` (K, S, n)
+    against their targets ``T`` (K, 4, 4), NaN where a slot is empty; the filled slots'
+    poses in one FK call over them, in slot order (so the same bits when every slot is filled,
+    the common case, as when some are not)."""
+    K, S, n = joints.shape
+    if K * S == 1:  # one slot (the single-target call)
+        if math.isnan(joints.item(0)):
+            return np.full((1, 1), np.nan), np.full((1, 1), np.nan)
+        M = robot.pose(joints.reshape(1, n))[:, :3]
+        Tf = np.ascontiguousarray(T[:, :3])
+        p, r = rigid_errors(M, Tf) if mk.full else masked_errors(M, Tf, mk)
+        return p.reshape(1, 1), r.reshape(1, 1)
+    filled = ~np.isnan(joints[..., 0])
+    if filled.all():
+        M = robot.pose(joints.reshape(K * S, n))[:, :3]
+        Tf = np.ascontiguousarray(T[:, :3]) if S == 1 else np.repeat(T[:, :3], S, 0)
+        p, r = rigid_errors(M, Tf) if mk.full else masked_errors(M, Tf, mk)
+        return p.reshape(K, S), r.reshape(K, S)
+    pos = np.full((K, S), np.nan)
+    rot = np.full((K, S), np.nan)
+    if filled.any():
+        kf, sf = np.nonzero(filled)
+        M = robot.pose(joints[kf, sf])[:, :3]
+        p, r = rigid_errors(M, T[kf, :3]) if mk.full else masked_errors(M, T[kf, :3], mk)
+        pos[kf, sf], rot[kf, sf] = p, r
+    return pos, rot
+
+
+def _settings(
+    pos_tol: float, rot_tol: float, max_iter: int, restarts: int, S: int, min_distance: float,
+    mk: Any, global_stage: Any, nfev_global: int, time_limit: Any, timeout: Any, st: Streams,
+    engine_name: str,
+) -> dict[str, Any]:  # fmt: skip
+    """:attr:`IKResult.settings` of a call."""
+    return {
+        "pos_tol": pos_tol,
+        "rot_tol": rot_tol,
+        "max_iter": max_iter,
+        "restarts": restarts,
+        "num_solutions": S,
+        "min_distance": min_distance,
+        "mask": mk.describe(),
+        "global_stage": global_stage,
+        "global_fk_evaluations": nfev_global,
+        "time_limit": time_limit,
+        "timeout": timeout,
+        "seed_entropy": st.entropy,
+        "engine": engine_name,
+    }
+
+
+def _time_budgets(
+    time_limit: Any, timeout: Any, t_start: float
+) -> tuple[float | None, float | None, float | None]:
+    """(time_limit, its deadline, timeout) checked; the deadline None where there is no
+    limit or an infinite one, the timeout None where it is not given or infinite."""
+    deadline = None
+    if time_limit is not None:
+        time_limit = check_real("time_limit", time_limit, positive=True, finite=False)
+        deadline = t_start + time_limit if math.isfinite(time_limit) else None
+    if timeout is not None:
+        timeout = check_real("timeout", timeout, positive=True, finite=False)
+        timeout = timeout if math.isfinite(timeout) else None
+    return time_limit, deadline, timeout
+
+
+def _met(
+    count: np.ndarray, pos: np.ndarray, rot: np.ndarray, pos_tol: float, rot_tol: float,
+    c: _Consts, joints: np.ndarray,
+) -> bool:  # fmt: skip
+    """Whether one target's one slot is a solution: chosen, within the tolerances (NaN errors
+    are not) and the limits; the tests of the batch path on Python floats."""
+    if not (count.item() >= 1 and pos.item() <= pos_tol and rot.item() <= rot_tol):
+        return False
+    lo, hi = c.clip_lists
+    return all(a <= v <= b for a, v, b in zip(lo, joints.flat, hi, strict=True))
+
+
+_RUN_ONE: list[Any] = []  # fofly.ik.compiled.run_one, once imported
+
+
+def _solve_one(
+    robot: Any, targets: np.ndarray, pos_tol: Any, rot_tol: Any, max_iter: Any, restarts: Any,
+    min_distance: Any, mask: Any, time_limit: Any, timeout: Any, seed: Any, t_start: float,
+) -> IKResult:  # fmt: skip
+    """:func:`solve` of one numpy target with one solution, no ``x0``, ``nearest`` or global
+    stage, on the numba engine: the same checks in the same order, the same job and the same
+    answer, with the short per-call path of :func:`fofly.ik.compiled.run_one`."""
+    T = _check_targets(targets).reshape(1, 4, 4)
+    pos_tol = check_real("pos_tol", pos_tol, positive=True)
+    rot_tol = check_real("rot_tol", rot_tol, positive=True)
+    max_iter = _bounded_int("max_iter", max_iter, 1, MAX_ITER)
+    min_distance = check_real("min_distance", min_distance, minimum=0.0)
+    time_limit, deadline, timeout = _time_budgets(time_limit, timeout, t_start)
+    mk = FULL_MASK if mask is None else parse_mask(mask)
+    c = _consts(robot)
+    restarts = 512 if restarts is None else _bounded_int("restarts", restarts, 0, MAX_RESTARTS)
+    if restarts == 0:
+        raise ArgumentValueError("restarts must be >= 1 when there is no x0 or global stage")
+    st = _streams(seed, 1)
+    attempts = restarts
+    if mk.counts_position:
+        reach = c.reach + pos_tol
+        x, y, z = T[0, :3, 3].tolist()
+        if x * x + y * y + z * z > reach * reach:
+            attempts = OUT_OF_REACH_ATTEMPTS
+    keys, index = st.keys, st.index
+    if not (keys.flags.c_contiguous and keys.flags.writeable):  # a broadcast key
+        keys, index = np.array(keys, np.uint64, order="C"), np.array(index, np.uint64)
+    if not _RUN_ONE:  # imported on first use: numba loads with it
+        from .compiled import run_one
+
+        _RUN_ONE.append(run_one)
+    out, M = _RUN_ONE[0](
+        robot, T, keys, index, restarts, attempts, min_distance, pos_tol, rot_tol, max_iter,
+        mk, c.circ, deadline, timeout,
+    )  # fmt: skip
+    joints = out.solutions
+    if math.isnan(joints.item(0)):  # no attempt started (a time budget spent first)
+        pos, rot = np.full((1, 1), np.nan), np.full((1, 1), np.nan)
+        ok = False
+    else:
+        Tf = np.ascontiguousarray(T[:, :3])
+        Mf = M[:, :3]
+        p, r = rigid_errors(Mf, Tf) if mk.full else masked_errors(Mf, Tf, mk)
+        pos, rot = p.reshape(1, 1), r.reshape(1, 1)
+        ok = _met(out.count, p, r, pos_tol, rot_tol, c, joints)
+    n_sol = np.array([int(ok)], np.int_)
+    return IKResult(
+        success=n_sol > 0, n_solutions=n_sol, iterations=out.iterations,
+        fk_evaluations=out.fk_evaluations, attempts=out.attempts,
+        wall_time=time.perf_counter() - t_start, timed_out=out.timed_out,
+        settings=_settings(
+            pos_tol, rot_tol, max_iter, restarts, 1, min_distance, mk, None, 0, time_limit,
+            timeout, st, "numba",
+        ),
+        robot=robot.name, length_unit=robot.length_unit, joint_names=robot.joint_names,
+        joints=joints, position_error=pos, orientation_error=rot,
+    )  # fmt: skip
 
 
 def _bounded_int(name: str, value: Any, minimum: int, maximum: int) -> int:
@@ -370,14 +557,35 @@ def solve(
     (or :class:`~fofly.errors.UnknownNameError` for a robot name) naming the argument.
     """
     t_start = time.perf_counter()
+    if (
+        type(targets) is np.ndarray
+        and targets.size == 16
+        and type(robot) is Robot
+        and x0 is None
+        and nearest is None
+        and global_stage is None
+        and type(num_solutions) is int
+        and num_solutions == 1
+        and type(engine) is str
+        and (engine == "auto" or engine == "numba")
+        and _engine.have_numba()
+    ):  # one numpy target, one solution, compiled: the short path (the same answer)
+        return _solve_one(
+            robot, targets, pos_tol, rot_tol, max_iter, restarts, min_distance, mask,
+            time_limit, timeout, seed, t_start,
+        )  # fmt: skip
     robot = _robot(robot)
-    torch_device = targets.device if is_torch(targets) else None
+    numpy_in = type(targets) is np.ndarray
+    torch_device = targets.device if not numpy_in and is_torch(targets) else None
     if torch_device is not None and torch_device.type == "meta":
         raise ArgumentValueError(
             "targets is a torch tensor on the 'meta' device, which holds no values; "
             "give the poses on a real device (cpu, cuda, ...)"
         )
-    engine_name = pick_engine(engine, torch_device is not None)
+    if engine == "auto" and torch_device is None and _engine.have_numba():
+        engine_name = "numba"  # pick_engine's answer, without its checks
+    else:
+        engine_name = pick_engine(engine, torch_device is not None)
     T = _check_targets(targets)
     single = T.ndim == 2
     T = T.reshape(-1, 4, 4)
@@ -388,17 +596,12 @@ def solve(
     # the result holds K x S joint vectors (and the engines a few copies): bounded by memory
     S = _bounded_int("num_solutions", num_solutions, 1, max(1, _max_solutions(K, n)))
     min_distance = check_real("min_distance", min_distance, minimum=0.0)
-    deadline = None
-    if time_limit is not None:
-        time_limit = check_real("time_limit", time_limit, positive=True, finite=False)
-        deadline = t_start + time_limit if np.isfinite(time_limit) else None
-    if timeout is not None:
-        timeout = check_real("timeout", timeout, positive=True, finite=False)
-        timeout = timeout if np.isfinite(timeout) else None
+    time_limit, deadline, timeout = _time_budgets(time_limit, timeout, t_start)
     X0 = _joints_arg(x0, "x0", K, n, single)
     ref = _joints_arg(nearest, "nearest", K, n, single)
-    mk = parse_mask(mask)
-    circ = circular_joints(robot)
+    mk = FULL_MASK if mask is None else parse_mask(mask)
+    c = _consts(robot)
+    circ = c.circ
     P = S if ref is None else max(S, NEAREST_POOL)  # solutions the engine looks for
     if restarts is None:
         restarts = min(MAX_RESTARTS, 512 if P == 1 else 256 + 32 * P)
@@ -427,66 +630,58 @@ def solve(
     if A == 0:
         raise ArgumentValueError("restarts must be >= 1 when there is no x0 or global stage")
     fixed_q = np.stack(fixed, 1) if fixed else np.zeros((K, 0, n))
-    reach = _reach(robot) + pos_tol
-    far = T[:, 0, 3] ** 2 + T[:, 1, 3] ** 2 + T[:, 2, 3] ** 2 > reach * reach
-    far &= bool(np.any(np.asarray(mk.counted)[:3] > 0))  # a mask without the position: none
+    cap = None
+    if mk.counts_position:  # a mask without the position: no target is too far
+        reach = c.reach + pos_tol
+        if K == 1:  # the same sums on Python floats
+            x, y, z = T[0, :3, 3].tolist()
+            if x * x + y * y + z * z > reach * reach:
+                cap = np.array([OUT_OF_REACH_ATTEMPTS])
+        else:
+            far = T[:, 0, 3] ** 2 + T[:, 1, 3] ** 2 + T[:, 2, 3] ** 2 > reach * reach
+            cap = np.where(far, OUT_OF_REACH_ATTEMPTS, A) if far.any() else None
     job = Job(
         robot=robot, targets=T, fixed=fixed_q, restarts=restarts, num_solutions=P,
         min_distance=min_distance, pos_tol=pos_tol, rot_tol=rot_tol, max_iter=max_iter,
-        streams=st, deadline=deadline, timeout=timeout, spent=spent,
-        cap=np.where(far, OUT_OF_REACH_ATTEMPTS, A) if far.any() else None,
+        streams=st, deadline=deadline, timeout=timeout, spent=spent, cap=cap,
         mask=mk, circular=circ,
     )  # fmt: skip
     out = _run(job, engine_name, torch_device)
     count = out.count
-    joints = out.solutions.copy()
+    joints = out.solutions  # the engine's own fresh array: finished in place
     none = count == 0
-    joints[none, 0] = out.best[none]  # no solution: the best attempt, for a look
-    lo, hi = _bounds(robot)
-    cont = np.asarray(robot.continuous, dtype=bool)
-    if F and none.any():  # no attempt started (a budget spent first): x0 / the global seed
+    any_none = count.item() == 0 if K == 1 else bool(none.any())
+    if any_none:
+        joints[none, 0] = out.best[none]  # no solution: the best attempt, for a look
+    lo, hi = c.clip
+    cont = c.cont
+    if F and any_none:  # no attempt started (a budget spent first): x0 / the global seed
         idle = none & np.isnan(joints[:, 0, 0])
         if idle.any():
             joints[idle, 0] = wrap_turn(np.clip(fixed_q[idle, 0], lo, hi), cont)
     turn = ref if ref is not None else X0
-    if turn is not None and cont.any():  # continuous joints: the turn nearest nearest / x0
+    if turn is not None and c.cont_any:  # continuous joints: the turn nearest nearest / x0
         D = wrap_turn(joints - turn[:, None, :], cont)
         joints[..., cont] = (turn[:, None, :] + D)[..., cont]
     if ref is not None:
-        lo_r, hi_r = np.asarray(robot.lower, np.float64), np.asarray(robot.upper, np.float64)
-        wide = circ & ~cont  # whole turns toward the reference, within the limits
-        joints = turn_nearest(joints, ref[:, None, :], lo_r, hi_r, wide)
+        # whole turns toward the reference, within the limits
+        joints = turn_nearest(joints, ref[:, None, :], c.lower, c.upper, c.wide)
         joints, _ = order_by_distance(joints, count, ref)  # the motion, after the turns
         joints = np.ascontiguousarray(joints[:, :S])
         count = np.minimum(count, S)
-    filled = ~np.isnan(joints[..., 0])
-    pos = np.full((K, S), np.nan)
-    rot = np.full((K, S), np.nan)
-    if filled.any():
-        kf, sf = np.nonzero(filled)
-        M = robot.pose(joints[kf, sf])[:, :3]
-        p, r = rigid_errors(M, T[kf, :3]) if mk.full else masked_errors(M, T[kf, :3], mk)
-        pos[kf, sf], rot[kf, sf] = p, r
-    inside = np.all((joints >= lo) & (joints <= hi), -1)
-    good = filled & inside & (pos <= pos_tol) & (rot <= rot_tol)
-    good &= np.arange(S) < np.where(none, 0, count)[:, None]
-    n_sol = good.sum(1)
+    pos, rot = _errors(robot, joints, T, mk)
+    if K == 1 and S == 1:  # one target, one slot: the same tests on Python floats
+        n_sol = np.array([int(_met(count, pos, rot, pos_tol, rot_tol, c, joints))], np.int_)
+    else:
+        good = (pos <= pos_tol) & (rot <= rot_tol)  # False where NaN: an empty slot
+        good &= np.all((joints >= lo) & (joints <= hi), -1)
+        good &= np.arange(S) < count[:, None]  # the chosen ones (0 where none was chosen)
+        n_sol = good.sum(1)
     success = n_sol > 0
-    settings = {
-        "pos_tol": pos_tol,
-        "rot_tol": rot_tol,
-        "max_iter": max_iter,
-        "restarts": restarts,
-        "num_solutions": S,
-        "min_distance": min_distance,
-        "mask": mk.describe(),
-        "global_stage": global_stage,
-        "global_fk_evaluations": nfev_global,
-        "time_limit": time_limit,
-        "timeout": timeout,
-        "seed_entropy": st.entropy,
-        "engine": engine_name,
-    }
+    settings = _settings(
+        pos_tol, rot_tol, max_iter, restarts, S, min_distance, mk, global_stage, nfev_global,
+        time_limit, timeout, st, engine_name,
+    )  # fmt: skip
     arrays: dict[str, Any] = dict(joints=joints, position_error=pos, orientation_error=rot)
     if torch_device is not None:
         import torch

@@ -332,7 +332,7 @@ def rigid_errors(M: Any, T34: Any) -> tuple[Any, Any]:
     if isinstance(M, np.ndarray):
         D = T34 - M
         pos = np.sqrt(D[..., 0, 3] ** 2 + D[..., 1, 3] ** 2 + D[..., 2, 3] ** 2)
-        s = np.sqrt(np.sum(D[..., :3] ** 2, axis=(-2, -1))) / math.sqrt(8.0)
+        s = np.sqrt(np.add.reduce(D[..., :3] ** 2, axis=(-2, -1))) / math.sqrt(8.0)
         return pos, 2.0 * np.arcsin(np.minimum(s, 1.0))
     import torch
 
