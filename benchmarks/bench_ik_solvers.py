@@ -6,8 +6,10 @@ are the FK of joint vectors drawn uniformly within the limits (seeded; 10,000, `
 500) plus a hard set (1,000, quick 100) whose every joint lies within 5 % of a limit; every
 solver starts from its own random restarts (no target-derived seeds).  Success = position
 error <= 1e-5 m and orientation error <= 1e-5 rad, joints within the limits (also reported at
-1e-3 m / 1e-2 rad).  Reported: success, targets/s for the batch, median and p99 latency of
-one target, limit violations, solutions per target with ``num_solutions=8``, the paper's
+1e-3 m / 1e-2 rad).  Reported: success, targets/s for the batch, the latency of one target
+per call (fofly and rtb ``ik_LM`` in interleaved rounds over the same targets, one warm-up
+call each excluded: median and p99 of the wall time and of the thread's CPU time, and
+fofly's over rtb's), limit violations, solutions per target with ``num_solutions=8``, the paper's
 position-only targets (the uniform set's first 1,000 positions, each orientation turned by 2.5
 rad about a random axis: out of reach as poses) with ``mask="position"`` against rtb's
 ``ik_LM`` with ``mask=[1, 1, 1, 0, 0, 0]`` (success = position error <= 1e-5 m, joints within
@@ -180,15 +182,44 @@ def _latency(fn, T, n):
     return np.median(ts) * 1e3, np.percentile(ts, 99) * 1e3
 
 
-def _rtb_latency(arm, T, n_lat):
-    try:
+def _one_target_latency(arm, T, n_lat, rounds, tight, have_rtb):
+    """One target per call, fofly (its default engine) and rtb ``ik_LM`` in interleaved rounds
+    (each solver over the ``n_lat`` targets in turn, ``rounds`` times, after one warm-up call
+    each): median and p99 of the wall time and of the thread's CPU time, in ms."""
+    tol = tight[0]
+    solvers = [("fofly", lambda t: fofly.ik.solve(arm, t, pos_tol=tol, seed=1), T)]
+    if have_rtb:
         ets, scale = _rtb_robot(arm)
         Tm = T.copy()
         Tm[:, :3, 3] *= scale
-        med, p99 = _latency(lambda t, e=ets: e.ik_LM(t[0], tol=1e-14), Tm, n_lat)
-        print(f"rtb  one target: median {med:.2f} ms, p99 {p99:.2f} ms")
-    except Exception as exc:
-        print(f"  rtb latency failed: {exc!r}")
+        solvers.append((
+            "rtb ",
+            lambda t: ets.ik_LM(t[0], tol=1e-14, ilimit=30, slimit=100, joint_limits=True),
+            Tm,
+        ))  # fmt: skip
+    wall = {name: [] for name, _, _ in solvers}
+    cpu = {name: [] for name, _, _ in solvers}
+    for _, fn, TT in solvers:
+        fn(TT[:1])  # warm-up: the per-robot caches, excluded
+    for _ in range(rounds):
+        for name, fn, TT in solvers:
+            for k in range(n_lat):
+                t, c = time.perf_counter(), time.thread_time()
+                fn(TT[k : k + 1])
+                cpu[name].append(time.thread_time() - c)
+                wall[name].append(time.perf_counter() - t)
+    out = {}
+    for name, _, _ in solvers:
+        w, c = np.array(wall[name]) * 1e3, np.array(cpu[name]) * 1e3
+        out[name] = (np.median(w), np.percentile(w, 99), np.median(c), np.percentile(c, 99))
+        med, p99, cmed, cp99 = out[name]
+        print(f"{name} one target: median {med:.3f} ms, p99 {p99:.3f} ms")
+        print(f"{name} one target, CPU time: median {cmed:.3f} ms, p99 {cp99:.3f} ms")
+    if have_rtb:
+        f, r = out["fofly"], out["rtb "]
+        print(f"one target, fofly / rtb ik_LM: median x{f[0] / r[0]:.2f}, p99 x{f[1] / r[1]:.2f}; "
+              f"CPU median x{f[2] / r[2]:.2f}, CPU p99 x{f[3] / r[3]:.2f} "
+              f"({n_lat} targets x {rounds} rounds)")  # fmt: skip
 
 
 def main() -> None:
@@ -280,19 +311,14 @@ def main() -> None:
         print(f"{'set':<8} {'solver':<22} {'ok 1e-5':>8} {'viol':>5} {'targets/s':>10}")
         Tpos = _turned(T[:1000], np.random.default_rng(1))
         run_position_only(arm, Tpos, tight[0], have_rtb)
-        med, p99 = _latency(
-            lambda t, a=arm, p=tight[0]: fofly.ik.solve(a, t, pos_tol=p, seed=1), T, n_lat
-        )
-        print(f"fofly one target: median {med:.2f} ms, p99 {p99:.2f} ms")
+        _one_target_latency(arm, T, n_lat, args.rounds, tight, have_rtb)
         med, p99 = _latency(
             lambda t, a=arm, p=tight[0]: fofly.ik.solve(a, t, pos_tol=p, seed=1, engine="array"),
             T, n_lat,
         )  # fmt: skip
         print(f"fofly[array] one target: median {med:.2f} ms, p99 {p99:.2f} ms")
-        if args.smoke and not have_rtb:
+        if not have_rtb:
             print("  rtb latency skipped: roboticstoolbox-python is not installed")
-        else:
-            _rtb_latency(arm, T, n_lat)
         Tn = T[:n_multi]
         t = time.perf_counter()
         one = fofly.ik.solve(arm, Tn, pos_tol=tight[0], seed=1)

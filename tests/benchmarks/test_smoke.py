@@ -54,6 +54,7 @@ HEADLINES: dict[str, list[tuple[str, int]]] = {
         (r"^(?:uniform|hard) +fofly throughput: x[\d.]+ fofly\[array\]", 6),
         (r"^position +fofly mask=position\[\d+\] +\S+% +\d+ +(\d+)$", 3),
         (r"^fofly one target: median ([\d.]+) ms, p99 ([\d.]+) ms$", 3),
+        (r"^fofly one target, CPU time: median ([\d.]+) ms, p99 ([\d.]+) ms$", 3),
         (r"^num_solutions=8 on \d+: 8 found for [\d.]+%, .*time x[\d.]+ of one solution", 3),
         (r"^eq\. 25 target: fitness <= 1\.5e-10 in (\d+)/\d+ seeds .* median ([\d.]+) ms", 1),
     ],
@@ -98,6 +99,11 @@ PEERS: dict[str, list[tuple[str, str, str]]] = {
             "roboticstoolbox-python is not installed",
         ),
         ("roboticstoolbox", r"^rtb  one target: median ([\d.]+) ms", "rtb latency skipped"),
+        (
+            "roboticstoolbox",
+            r"^one target, fofly / rtb ik_LM: median x[\d.]+, p99 x[\d.]+; CPU median x",
+            "rtb latency skipped",
+        ),
         (
             "roboticstoolbox",
             r"^position +rtb ik_LM mask\[\d+\] +\S+% +\d+ +(\d+)$",
