@@ -483,22 +483,37 @@ def _mask_args(mask: Any) -> tuple[Any, ...]:
     return mk
 
 
+_BLOCKS: dict[tuple[int, int, int, float], tuple[np.ndarray, np.ndarray]] = {}
+
+
 def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
     """The kernel's per-target state, in three blocks: (next_a, count, iters, evals, last_new,
     cap) int64, (chosen (K, S, n) NaN, best_q (K, n) NaN, best_E inf, spent ``spent0``)
-    float64, (settled, expired) bool; ``cap`` is left for the caller to fill."""
-    ints = np.zeros((6, K), np.int64)
-    ints[4].fill(-1)  # last_new: the attempt of each target's latest solution
+    float64, (settled, expired) bool; ``cap`` is left for the caller to fill.  The first two
+    blocks are copies of templates kept for small batches."""
+    key = (K, S, n, spent0)
     m, nK = K * S * n, K * n
-    floats = np.empty(m + nK + 2 * K)
-    floats[: m + nK].fill(np.nan)
-    floats[m + nK : m + nK + K].fill(np.inf)
-    floats[m + nK + K :].fill(spent0)
-    chosen = floats[:m].reshape(K, S, n)
-    best_q = floats[m : m + nK].reshape(K, n)
-    best_E, spent = floats[m + nK : m + nK + K], floats[m + nK + K :]
+    hit = _BLOCKS.get(key)
+    if hit is None:
+        ints = np.zeros((6, K), np.int64)
+        ints[4].fill(-1)  # last_new: the attempt of each target's latest solution
+        floats = np.empty(m + nK + 2 * K)
+        floats[: m + nK].fill(np.nan)
+        floats[m + nK : m + nK + K].fill(np.inf)
+        floats[m + nK + K :].fill(spent0)
+        if K * S <= 8:
+            if len(_BLOCKS) >= 64:
+                _BLOCKS.clear()
+            _BLOCKS[key] = (ints, floats)
+        ints, floats = ints.copy(), floats.copy()
+    else:
+        ints, floats = hit[0].copy(), hit[1].copy()
     flags = np.zeros((2, K), np.bool_)
-    return (*ints, chosen, best_q, best_E, spent, flags[0], flags[1])
+    return (
+        ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], floats[:m].reshape(K, S, n),
+        floats[m : m + nK].reshape(K, n), floats[m + nK : m + nK + K], floats[m + nK + K :],
+        flags[0], flags[1],
+    )  # fmt: skip
 
 
 def _drive(
@@ -561,7 +576,9 @@ def run_compiled(job: Job) -> Outcome:
     )  # fmt: skip
 
 
-_NO_FIXED: dict[int, np.ndarray] = {}  # n -> (1, 0, n): no fixed attempt
+#: robot -> (the kernel's chain arguments for one solution, the circular joints, no fixed
+#: attempt (1, 0, n)) of :func:`run_one`, keyed also by the circular joints asked for
+_SINGLE: weakref.WeakKeyDictionary[Any, tuple[Any, ...]] = weakref.WeakKeyDictionary()
 
 
 def run_one(
@@ -575,11 +592,11 @@ def run_one(
     :meth:`fofly.robots.Robot.pose` runs.  ``keys`` (1, 2) / ``index`` (1,) its stream
     (C-contiguous, writable, read only here), ``attempts`` the attempts it may start."""
     n = robot.dof
-    chain, circ = _kernel_chain(robot, 1, circular)
+    hit = _SINGLE.get(robot)
+    if hit is None or hit[0] is not circular:
+        hit = _SINGLE[robot] = (circular, *_kernel_chain(robot, 1, circular), np.zeros((1, 0, n)))
+    _, chain, circ, fixed = hit
     mk = _mask_args(mask)
-    fixed = _NO_FIXED.get(n)
-    if fixed is None:
-        fixed = _NO_FIXED[n] = np.zeros((1, 0, n))
     next_a, count, iters, evals, last_new, cap, chosen, best_q, best_E, spent, settled, expired = (
         _state(1, 1, n, 0.0)
     )
@@ -590,7 +607,16 @@ def run_one(
         best_q, best_E, iters, evals, settled,
     )  # fmt: skip
     tmo = math.inf if timeout is None else timeout
-    timed_out = _drive(args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline)
+    if deadline is None:  # _drive without a deadline
+        k0 = 0
+        while k0 < 1:
+            k0 = call(
+                run_targets, *args, 0, 1, cap, spent, tmo, expired, YIELD_S, circ, mk,
+                last_new, PATIENCE,
+            )  # fmt: skip
+        timed_out = False
+    else:
+        timed_out = _drive(args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline)
     if count[0] == 0:
         chosen[0, 0] = best_q[0]  # no solution: the best attempt, for a look
     M = np.empty((1, 4, 4))

@@ -291,6 +291,20 @@ def _met(
     return all(a <= v <= b for a, v, b in zip(lo, joints.flat, hi, strict=True))
 
 
+_SQRT8 = math.sqrt(8.0)
+
+
+def _rigid_errors_one(M: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`fofly.robots.robot.rigid_errors` of one pose ``M`` (1, 4, 4) against ``T``
+    (1, 4, 4), each (1,): the same operations on the same arrays, the scalar steps on Python
+    floats (IEEE: the same bits), the sum of squares and the arcsine numpy's."""
+    D = T[:, :3] - M[:, :3]  # (1, 3, 4) C-contiguous, as rigid_errors' difference
+    dx, dy, dz = D[0, :, 3].tolist()
+    pos = math.sqrt(dx * dx + dy * dy + dz * dz)
+    s = math.sqrt(np.add.reduce(D[..., :3] ** 2, axis=(-2, -1)).item()) / _SQRT8
+    return np.array([pos]), 2.0 * np.arcsin(np.array([min(s, 1.0)]))
+
+
 _RUN_ONE: list[Any] = []  # fofly.ik.compiled.run_one, once imported
 
 
@@ -335,9 +349,10 @@ def _solve_one(
         pos, rot = np.full((1, 1), np.nan), np.full((1, 1), np.nan)
         ok = False
     else:
-        Tf = np.ascontiguousarray(T[:, :3])
-        Mf = M[:, :3]
-        p, r = rigid_errors(Mf, Tf) if mk.full else masked_errors(Mf, Tf, mk)
+        if mk.full:
+            p, r = _rigid_errors_one(M, T)
+        else:
+            p, r = masked_errors(M[:, :3], np.ascontiguousarray(T[:, :3]), mk)
         pos, rot = p.reshape(1, 1), r.reshape(1, 1)
         ok = _met(out.count, p, r, pos_tol, rot_tol, c, joints)
     n_sol = np.array([int(ok)], np.int_)
