@@ -116,3 +116,49 @@ def test_time_limit_stops_the_compiled_engine_between_attempts():
     # a limit spent before the search starts: no attempt starts (issue 18.6), NaN joints
     res = fofly.ik.solve(arm, np.stack([hard] * 3), restarts=10, time_limit=1e-9, **tight)
     assert res.timed_out and np.all(res.attempts == 0) and np.isnan(res.joints).all()
+
+
+def test_the_one_target_path_gives_the_batch_paths_answer():
+    """One numpy target with one solution takes a short path (fofly.ik.solver._solve_one):
+    the batch path's answer, bit for bit, errors and counters too, for every option it takes."""
+    arm = robots.make("kuka-iiwa14")  # metres
+    T = arm.pose(arm.random_joints(np.random.default_rng(2), 3))
+    far = T[2].copy()
+    far[:3, 3] *= 3.0  # beyond the reach bound
+    cases = [
+        (T[0], {}),
+        (T[1], dict(mask="position")),
+        (T[1], dict(mask="xyz+z-axis")),
+        (T[1], dict(mask=(1, 1, 1, 1, 0, 1))),
+        (T[2], dict(timeout=10.0, time_limit=10.0)),
+        (T[2], dict(pos_tol=1e-300, rot_tol=1e-300, restarts=3)),  # unsolved: its best attempt
+        (far, {}),
+    ]
+    fields = ("joints", "success", "n_solutions", "position_error", "orientation_error")
+    for target, kw in cases:
+        one = fofly.ik.solve(arm, target, seed=7, **kw)
+        two = fofly.ik.solve(arm, np.stack([target, target]), seed=[7, 7], **kw)
+        for f in (*fields, "iterations", "fk_evaluations", "attempts"):
+            a, b = getattr(one, f), getattr(two, f)[:1]
+            assert a.dtype == b.dtype and a.shape == b.shape, (kw, f)
+            np.testing.assert_array_equal(a, b, err_msg=f"{kw} {f}")
+        assert one.timed_out == two.timed_out
+        s1, s2 = dict(one.settings), dict(two.settings)
+        assert s1.pop("seed_entropy") == 7 and s1 == {
+            k: v for k, v in s2.items() if k != "seed_entropy"
+        }
+    assert fofly.ik.solve(arm, far, seed=7).attempts[0] == 1
+
+
+def test_one_target_takes_well_under_a_millisecond_of_cpu_time():
+    import time
+
+    arm = robots.make("kuka-iiwa14")
+    T = arm.pose(arm.random_joints(np.random.default_rng(3), 60))
+    fofly.ik.solve(arm, T[0], seed=1)  # loaded
+    cpu = []
+    for k in range(len(T)):
+        c = time.thread_time()
+        fofly.ik.solve(arm, T[k], seed=1)
+        cpu.append(time.thread_time() - c)
+    assert np.median(cpu) < 0.5e-3  # about 0.05 ms on a 2-core machine
