@@ -120,10 +120,13 @@ def _robot(args: argparse.Namespace) -> Any:
     return robots.make(args.robot)
 
 
-def numbers(tokens: Any, count: int | None, what: str, names: str = "") -> np.ndarray:
+def numbers(
+    tokens: Any, count: int | None, what: str, names: str = "", *, infinite: bool = False
+) -> np.ndarray:
     """The numbers of a list option (``--xyz``, ``--quat``, ``--rpy``, ``--nearest``,
-    ``--x0``): the tokens given, separated by spaces and/or commas, optionally in ``[...]``;
-    ``count`` of them (at least one when None), each finite and of at most
+    ``--x0``, ``--tolerances``): the tokens given, separated by spaces and/or commas,
+    optionally in ``[...]``; ``count`` of them (at least one when None), each finite (or
+    ``inf`` with ``infinite=True``; never NaN) and of at most
     :data:`~fofly.robots.targets.MAX_NUMBER_CHARS` characters."""
     from fofly.robots.targets import MAX_NUMBER_CHARS
 
@@ -145,9 +148,11 @@ def numbers(tokens: Any, count: int | None, what: str, names: str = "") -> np.nd
                 f"{what} must be {want % ''} {how}: {part[:40]!r} is not a number"
             ) from None
     v = np.array(values, dtype=np.float64)
-    if (count is not None and v.size != count) or not np.all(np.isfinite(v)) or v.size == 0:
+    ok = np.all(~np.isnan(v) if infinite else np.isfinite(v))
+    if (count is not None and v.size != count) or not ok or v.size == 0:
         shown = text if len(text) <= 60 else text[:60] + "..."
-        raise UsageError(f"{what} must be {want % 'finite '} {how}, got {shown!r}")
+        kind = "" if infinite else "finite "
+        raise UsageError(f"{what} must be {want % kind} {how}, got {shown!r}")
     return v
 
 
@@ -203,6 +208,10 @@ def _solve(args: argparse.Namespace, robot: Any, T: np.ndarray) -> Any:
         options["nearest"] = _joint_vector(args.nearest, robot, "--nearest")
     if args.x0 is not None:
         options["x0"] = _joint_vector(args.x0, robot, "--x0")
+    if args.tolerances is not None:
+        options["tolerances"] = numbers(
+            args.tolerances, 6, "--tolerances", "X Y Z RX RY RZ", infinite=True
+        )
     import fofly.ik
 
     return fofly.ik.solve(robot, T, seed=args.seed, **options)
@@ -411,6 +420,12 @@ def add_parser(sub) -> None:
         "--free-axis",
         choices=("x", "y", "z"),
         help="the tool may spin about this axis of its frame (mask='xyz+z-axis' for z)",
+    )
+    s.add_argument(
+        "--tolerances",
+        nargs="+",
+        metavar="N",
+        help="per-axis bounds X Y Z RX RY RZ in the target frame (robot's unit, rad; inf frees)",
     )
     o = p.add_argument_group("output")
     o.add_argument("-o", "--output", metavar="FILE", help="write the solutions: .npy/.csv/.json")

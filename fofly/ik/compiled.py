@@ -141,6 +141,54 @@ def _rr(T, M, a, b):
     return (T[a, 0] * M[b, 0] + T[a, 1] * M[b, 1]) + T[a, 2] * M[b, 2]
 
 
+@jit(nogil=True, inline="always")
+def _dead(x, b):
+    """``x`` less its bound ``b`` toward 0 (0 inside ``[-b, b]``): the part of an error
+    component beyond its tolerance (:func:`fofly.ik.mask.tolerated_errors`)."""
+    if x > b:
+        return x - b
+    if x < -b:
+        return x + b
+    return 0.0
+
+
+@jit(nogil=True)
+def _tolerated(T, J, e, dx, dy, dz, v0, v1, v2, b, w_pos):
+    """The residual ``e`` and Jacobian ``J`` of per-axis tolerances (``b`` (6,) the bounds):
+    the position difference ``(dx, dy, dz)`` and the rotation vector ``v`` of the error, both
+    in the base frame, turned into the target frame (``R*^T``), each component less its bound
+    toward 0; the Jacobian's rows turned likewise, those of an axis whose bound is infinite
+    zeroed (free), the others kept (a step holds a component that lies within its bound);
+    the position rows weighted by ``w_pos``.  Returns the (position,
+    orientation) errors: the lengths of the parts beyond the bounds (the operations of
+    :meth:`fofly.ik.lm.Solver._tolerated`)."""
+    pt0 = _dead((T[0, 0] * dx + T[1, 0] * dy) + T[2, 0] * dz, b[0])
+    pt1 = _dead((T[0, 1] * dx + T[1, 1] * dy) + T[2, 1] * dz, b[1])
+    pt2 = _dead((T[0, 2] * dx + T[1, 2] * dy) + T[2, 2] * dz, b[2])
+    rt0 = _dead((T[0, 0] * v0 + T[1, 0] * v1) + T[2, 0] * v2, b[3])
+    rt1 = _dead((T[0, 1] * v0 + T[1, 1] * v1) + T[2, 1] * v2, b[4])
+    rt2 = _dead((T[0, 2] * v0 + T[1, 2] * v1) + T[2, 2] * v2, b[5])
+    e[0], e[1], e[2] = pt0 * w_pos, pt1 * w_pos, pt2 * w_pos
+    e[3], e[4], e[5] = rt0, rt1, rt2
+    f0 = w_pos if b[0] < math.inf else 0.0
+    f1 = w_pos if b[1] < math.inf else 0.0
+    f2 = w_pos if b[2] < math.inf else 0.0
+    g0 = 1.0 if b[3] < math.inf else 0.0
+    g1 = 1.0 if b[4] < math.inf else 0.0
+    g2 = 1.0 if b[5] < math.inf else 0.0
+    for j in range(J.shape[1]):
+        x0, x1, x2 = J[0, j], J[1, j], J[2, j]
+        y0, y1, y2 = J[3, j], J[4, j], J[5, j]
+        J[0, j] = ((T[0, 0] * x0 + T[1, 0] * x1) + T[2, 0] * x2) * f0
+        J[1, j] = ((T[0, 1] * x0 + T[1, 1] * x1) + T[2, 1] * x2) * f1
+        J[2, j] = ((T[0, 2] * x0 + T[1, 2] * x1) + T[2, 2] * x2) * f2
+        J[3, j] = ((T[0, 0] * y0 + T[1, 0] * y1) + T[2, 0] * y2) * g0
+        J[4, j] = ((T[0, 1] * y0 + T[1, 1] * y1) + T[2, 1] * y2) * g1
+        J[5, j] = ((T[0, 2] * y0 + T[1, 2] * y1) + T[2, 2] * y2) * g2
+    pos = math.sqrt((pt0 * pt0 + pt1 * pt1) + pt2 * pt2)
+    return pos, math.sqrt((rt0 * rt0 + rt1 * rt1) + rt2 * rt2)
+
+
 @jit(nogil=True)
 def _evaluate(bases, c0, axes, prism, w_pos, T, q, frames, M, J, e, mk):
     """Pose, weighted Jacobian and residual ``e`` of ``q``: returns (E, pos, rot).
@@ -165,6 +213,9 @@ def _evaluate(bases, c0, axes, prism, w_pos, T, q, frames, M, J, e, mk):
             J[0, i] *= w_pos
             J[1, i] *= w_pos
             J[2, i] *= w_pos
+    elif mode == 4:  # per-axis tolerances in the target frame: ``sc`` holds the bounds
+        f = rot / sn if sn > 1e-300 else 1.0
+        pos, rot = _tolerated(T, J, e, dx, dy, dz, w0 * f, w1 * f, w2 * f, sc, w_pos)
     else:
         pos = math.sqrt(((dx * dx) * ct[0] + (dy * dy) * ct[1]) + (dz * dz) * ct[2])
         e[0], e[1], e[2] = dx * (w_pos * sc[0]), dy * (w_pos * sc[1]), dz * (w_pos * sc[2])
@@ -477,7 +528,7 @@ def _mask_args(mask: Any) -> tuple[Any, ...]:
             _MASKS.clear()
         mk = _MASKS[mask] = (
             np.int64(mask.mode),
-            np.array(mask.scale, np.float64, order="C"),
+            np.array(mask.kernel_scale, np.float64, order="C"),
             np.array(mask.counted, np.float64, order="C"),
         )
     return mk

@@ -230,6 +230,8 @@ class Solver:
         engine's ``_evaluate`` does the same operations)."""
         bk, xp, mk = self.bk, self.bk.xp, self.mask
         assert mk is not None
+        if mk.bounds is not None:
+            return self._tolerated(M, J, T, dp, w, sn, rot)
         sc = [float(x) for x in mk.scale]
         ct = [float(x) for x in mk.counted]
         d2 = dp * dp
@@ -257,6 +259,40 @@ class Solver:
                 rot = bk.sqrt((v[0] * v[0] * ct[3] + v[1] * v[1] * ct[4]) + v[2] * v[2] * ct[5])
         e = xp.stack(ep + er)
         return M, J, e, _half_sq(e), pos, rot
+
+    def _tolerated(
+        self, M: Any, J: Any, T: Any, dp: Any, w: Any, sn: Any, rot: Any
+    ) -> tuple[Any, ...]:
+        """:meth:`evaluate` under per-axis tolerances (:mod:`fofly.ik.mask`): the position
+        difference and the rotation vector turned into the target frame, each component less
+        its bound toward 0, the Jacobian's rows turned likewise, zeroed for an axis whose
+        bound is infinite (the compiled engine's ``_tolerated``, operation for operation)."""
+        bk, xp, mk = self.bk, self.bk.xp, self.mask
+        assert mk is not None and mk.bounds is not None
+        b = [float(x) for x in mk.bounds]
+        f = xp.where(sn > 1e-300, rot / bk.floor(sn, 1e-300), 1.0)
+        v = [w[i] * f for i in range(3)]
+
+        def dead(x: Any, bound: float) -> Any:
+            return xp.where(x > bound, x - bound, xp.where(x < -bound, x + bound, 0.0))
+
+        pt, rt, Jn = [], [], []
+        for i in range(3):
+            a = T[i]  # column i of R*: the target's axis i, (3, B)
+            pt.append(dead((a[0] * dp[0] + a[1] * dp[1]) + a[2] * dp[2], b[i]))
+            rt.append(dead((a[0] * v[0] + a[1] * v[1]) + a[2] * v[2], b[3 + i]))
+        for i in range(3):  # an axis with an infinite bound is free: its row zeroed
+            a = T[i]
+            fp = self.w if math.isfinite(b[i]) else 0.0
+            Jn.append(((a[0][None] * J[0] + a[1][None] * J[1]) + a[2][None] * J[2]) * fp)
+        for i in range(3):
+            a = T[i]
+            fr = 1.0 if math.isfinite(b[3 + i]) else 0.0
+            Jn.append(((a[0][None] * J[3] + a[1][None] * J[4]) + a[2][None] * J[5]) * fr)
+        e = xp.stack([pt[0] * self.w, pt[1] * self.w, pt[2] * self.w, rt[0], rt[1], rt[2]])
+        pos = bk.sqrt((pt[0] * pt[0] + pt[1] * pt[1]) + pt[2] * pt[2])
+        rot = bk.sqrt((rt[0] * rt[0] + rt[1] * rt[1]) + rt[2] * rt[2])
+        return M, xp.stack(Jn), e, _half_sq(e), pos, rot
 
     def start(self, q: np.ndarray, target: np.ndarray, attempt: np.ndarray) -> LMState:
         """Rows from start points ``q`` (n, B) (projected into the box)."""

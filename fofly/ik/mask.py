@@ -18,10 +18,24 @@ The errors follow the mask: the position error is the length of the counted posi
 difference, the orientation error the angle between the tool axes (axis masks), the full
 rotation angle when the three rotation weights are all positive, the length of the counted
 components of the error's rotation vector otherwise (0 when none is counted).
+
+Per-axis tolerances (``tolerances=`` of :func:`fofly.ik.solve`, TRAC-IK's bounds) are six
+bounds ``(x, y, z, rx, ry, rz) >= 0`` in the *target* frame (lengths in the robot's unit,
+angles in rad; ``inf`` frees an axis): the position difference and the rotation vector of the
+error are turned into the target frame, and each component counts only by how far it lies
+beyond its bound (``x - b`` above ``b``, ``x + b`` below ``-b``, 0 between); an axis with an
+infinite bound is free in the iteration (its Jacobian row zeroed; the others keep theirs, so
+a step holds a component already within its bound).  The rotation vector's components are
+not independent angles: to leave the tool free to spin about its own axis use the mask
+``"xyz+z-axis"``; ``rz = inf`` frees the z component of the error's rotation vector.  The
+errors are the
+lengths of those parts beyond the bounds (:func:`tolerated_errors`), so a target met within
+its bounds has errors 0 and ``pos_tol`` / ``rot_tol`` bound what lies beyond.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,7 +43,15 @@ import numpy as np
 
 from ..errors import ArgumentTypeError, ArgumentValueError
 
-__all__ = ["FULL_MASK", "MASK_NAMES", "Mask", "masked_errors", "parse_mask"]
+__all__ = [
+    "FULL_MASK",
+    "MASK_NAMES",
+    "Mask",
+    "masked_errors",
+    "parse_mask",
+    "parse_tolerances",
+    "tolerated_errors",
+]
 
 _AXES = {"x": 0, "y": 1, "z": 2}
 #: The mask names ``parse_mask`` knows.
@@ -43,16 +65,22 @@ class Mask:
     weights: tuple[float, ...]
     axis: int = -1  # -1: weights on the base-frame rotation vector
     name: str = ""
+    bounds: tuple[float, ...] | None = None  # per-axis tolerances (target frame), or None
 
     @property
     def full(self) -> bool:
         """The whole pose, every weight 1 (the solver's unmasked path)."""
-        return self.axis < 0 and all(w == 1.0 for w in self.weights)
+        return self.axis < 0 and self.bounds is None and all(w == 1.0 for w in self.weights)
 
     @property
     def mode(self) -> int:
-        """-1: full pose; 0, 1, 2: position + that tool axis; 3: weighted residual."""
-        return -1 if self.full else (self.axis if self.axis >= 0 else 3)
+        """-1: full pose; 0, 1, 2: position + that tool axis; 3: weighted residual; 4:
+        per-axis tolerances."""
+        if self.full:
+            return -1
+        if self.bounds is not None:
+            return 4
+        return self.axis if self.axis >= 0 else 3
 
     @property
     def scale(self) -> np.ndarray:
@@ -66,11 +94,33 @@ class Mask:
 
     @property
     def counts_position(self) -> bool:
-        """True when a position axis counts (a target beyond the reach bound is unreachable)."""
+        """True when every position axis is bounded (a target farther than the reach bound
+        plus :attr:`position_slack` is unreachable)."""
+        if self.bounds is not None:
+            return all(math.isfinite(b) for b in self.bounds[:3])
         w = self.weights
         return w[0] > 0 or w[1] > 0 or w[2] > 0
 
+    @property
+    def position_slack(self) -> float:
+        """How far a met target's position may lie from the end point: the length of the
+        position bounds (0 without tolerances)."""
+        if self.bounds is None:
+            return 0.0
+        x, y, z = self.bounds[:3]
+        return math.sqrt(x * x + y * y + z * z)
+
+    @property
+    def kernel_scale(self) -> np.ndarray:
+        """(6,) the compiled kernel's per-row constants: the bounds (tolerances) or
+        :attr:`scale`."""
+        if self.bounds is not None:
+            return np.asarray(self.bounds, np.float64)
+        return self.scale
+
     def describe(self) -> str:
+        if self.bounds is not None:
+            return "tolerances (" + ", ".join(f"{b:g}" for b in self.bounds) + ")"
         return self.name or "(" + ", ".join(f"{w:g}" for w in self.weights) + ")"
 
 
@@ -108,9 +158,71 @@ def parse_mask(mask: Any) -> Mask:
     return Mask(tuple(float(x) for x in w), -1, "")
 
 
+def parse_tolerances(tolerances: Any, mask: Mask) -> Mask:
+    """``tolerances=`` of :func:`fofly.ik.solve` (None, or six bounds ``(x, y, z, rx, ry, rz)
+    >= 0``, ``inf`` allowed), checked, as a :class:`Mask` (``mask`` must be the whole pose)."""
+    if tolerances is None:
+        return mask
+    try:
+        b = np.array(tolerances, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ArgumentTypeError(
+            f"tolerances must be 6 numbers (x, y, z, rx, ry, rz), got {tolerances!r}"
+        ) from None
+    if b.shape != (6,):
+        raise ArgumentValueError(
+            f"tolerances must have 6 values (x, y, z, rx, ry, rz), got shape {b.shape}"
+        )
+    if np.isnan(b).any() or (b < 0).any():
+        raise ArgumentValueError(f"tolerances must be >= 0 (inf frees an axis), got {b.tolist()}")
+    if not mask.full:
+        raise ArgumentValueError(
+            "tolerances and mask cannot be combined: a tolerance of inf frees an axis"
+        )
+    return Mask((1.0,) * 6, -1, "tolerances", tuple(float(x) for x in b))
+
+
+def _dead(x: np.ndarray, b: float) -> np.ndarray:
+    """``x`` less ``b`` toward 0, 0 within ``[-b, b]`` (the compiled kernel's ``_dead``)."""
+    return np.where(x > b, x - b, np.where(x < -b, x + b, 0.0))
+
+
+def tolerated_errors(
+    M: np.ndarray, T: np.ndarray, bounds: tuple[float, ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """(position, orientation) errors of poses ``M`` against ``T`` (``(..., 3, 4)`` top rows)
+    under per-axis tolerances (module doc): the lengths of the target-frame components'
+    parts beyond their bounds."""
+    dp = T[..., :, 3] - M[..., :, 3]
+    R = np.einsum("...ij,...kj->...ik", T[..., :3], M[..., :3])  # R* R^T
+    w = 0.5 * np.stack(
+        [R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1
+    )
+    cos = 0.5 * (R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1.0)
+    sn = np.linalg.norm(w, axis=-1)
+    ang = np.arctan2(sn, cos)
+    f = np.where(sn > 1e-300, ang / np.maximum(sn, 1e-300), 1.0)
+    v = w * f[..., None]
+    p2 = np.zeros(dp.shape[:-1])
+    r2 = np.zeros(dp.shape[:-1])
+    for i in range(3):
+        a = T[..., :, i]  # the target's axis i in the base frame
+        pt = _dead(
+            (a[..., 0] * dp[..., 0] + a[..., 1] * dp[..., 1]) + a[..., 2] * dp[..., 2], bounds[i]
+        )
+        rt = _dead(
+            (a[..., 0] * v[..., 0] + a[..., 1] * v[..., 1]) + a[..., 2] * v[..., 2], bounds[3 + i]
+        )
+        p2 = p2 + pt * pt
+        r2 = r2 + rt * rt
+    return np.sqrt(p2), np.sqrt(r2)
+
+
 def masked_errors(M: np.ndarray, T: np.ndarray, mask: Mask) -> tuple[np.ndarray, np.ndarray]:
     """(position, orientation) errors of poses ``M`` against ``T`` (both ``(..., 3, 4)`` top
     rows) as the mask counts them (module doc)."""
+    if mask.bounds is not None:
+        return tolerated_errors(M, T, mask.bounds)
     c = mask.counted
     dp = T[..., :, 3] - M[..., :, 3]
     pos = np.sqrt((dp * dp * c[:3]).sum(-1))

@@ -20,7 +20,7 @@ from . import engine as _engine
 from ._backend import backend_for
 from .engine import Job, Outcome, pick_engine
 from .lm import clip_bounds, wrap_turn
-from .mask import FULL_MASK, masked_errors, parse_mask
+from .mask import FULL_MASK, masked_errors, parse_mask, parse_tolerances
 from .result import IKResult
 from .sampling import Streams, streams
 from .selection import circular_joints, order_by_distance, turn_nearest
@@ -310,7 +310,8 @@ _RUN_ONE: list[Any] = []  # fofly.ik.compiled.run_one, once imported
 
 def _solve_one(
     robot: Any, targets: np.ndarray, pos_tol: Any, rot_tol: Any, max_iter: Any, restarts: Any,
-    min_distance: Any, mask: Any, time_limit: Any, timeout: Any, seed: Any, t_start: float,
+    min_distance: Any, mask: Any, tolerances: Any, time_limit: Any, timeout: Any, seed: Any,
+    t_start: float,
 ) -> IKResult:  # fmt: skip
     """:func:`solve` of one numpy target with one solution, no ``x0``, ``nearest`` or global
     stage, on the numba engine: the same checks in the same order, the same job and the same
@@ -322,6 +323,8 @@ def _solve_one(
     min_distance = check_real("min_distance", min_distance, minimum=0.0)
     time_limit, deadline, timeout = _time_budgets(time_limit, timeout, t_start)
     mk = FULL_MASK if mask is None else parse_mask(mask)
+    if tolerances is not None:
+        mk = parse_tolerances(tolerances, mk)
     c = _consts(robot)
     restarts = 512 if restarts is None else _bounded_int("restarts", restarts, 0, MAX_RESTARTS)
     if restarts == 0:
@@ -329,7 +332,7 @@ def _solve_one(
     st = _streams(seed, 1)
     attempts = restarts
     if mk.counts_position:
-        reach = c.reach + pos_tol
+        reach = c.reach + pos_tol + mk.position_slack
         x, y, z = T[0, :3, 3].tolist()
         if x * x + y * y + z * z > reach * reach:
             attempts = OUT_OF_REACH_ATTEMPTS
@@ -469,6 +472,7 @@ def solve(
     min_distance: float = 0.1,
     nearest: Any = None,
     mask: Any = None,
+    tolerances: Any = None,
     global_stage: str | None = None,
     global_options: dict[str, Any] | None = None,
     time_limit: float | None = None,
@@ -522,6 +526,13 @@ def solve(
         ``"xyz+y-axis"``), or six weights ``(x, y, z, rx, ry, rz) >= 0`` as roboticstoolbox's
         ``ik_LM`` mask (base frame; a zero frees that axis).  The iteration, the success
         test and the reported errors follow it.
+    tolerances:
+        Per-axis bounds (TRAC-IK's): six values ``(x, y, z, rx, ry, rz) >= 0`` in the
+        *target* frame (lengths in the robot's unit, angles in rad; ``inf`` frees an axis):
+        an error component within its bound counts as met, one beyond it counts by how far
+        (:mod:`fofly.ik.mask`).  The iteration, the success test (what lies beyond the
+        bounds within ``pos_tol`` / ``rot_tol``) and the reported errors (the lengths of
+        the parts beyond the bounds) follow them.  Not with a ``mask``.
     global_stage, global_options:
         A registered fofly algorithm name (e.g. ``"hmfoa"``): one run per target on the
         eq. 24 problem (:class:`fofly.envs.kinematics.IKProblem`) with a small budget
@@ -587,7 +598,7 @@ def solve(
     ):  # one numpy target, one solution, compiled: the short path (the same answer)
         return _solve_one(
             robot, targets, pos_tol, rot_tol, max_iter, restarts, min_distance, mask,
-            time_limit, timeout, seed, t_start,
+            tolerances, time_limit, timeout, seed, t_start,
         )  # fmt: skip
     robot = _robot(robot)
     numpy_in = type(targets) is np.ndarray
@@ -615,6 +626,7 @@ def solve(
     X0 = _joints_arg(x0, "x0", K, n, single)
     ref = _joints_arg(nearest, "nearest", K, n, single)
     mk = FULL_MASK if mask is None else parse_mask(mask)
+    mk = parse_tolerances(tolerances, mk)
     c = _consts(robot)
     circ = c.circ
     P = S if ref is None else max(S, NEAREST_POOL)  # solutions the engine looks for
@@ -647,7 +659,7 @@ def solve(
     fixed_q = np.stack(fixed, 1) if fixed else np.zeros((K, 0, n))
     cap = None
     if mk.counts_position:  # a mask without the position: no target is too far
-        reach = c.reach + pos_tol
+        reach = c.reach + pos_tol + mk.position_slack
         if K == 1:  # the same sums on Python floats
             x, y, z = T[0, :3, 3].tolist()
             if x * x + y * y + z * z > reach * reach:

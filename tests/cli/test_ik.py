@@ -158,3 +158,13 @@ def test_position_only_and_free_axis_targets(tmp_path, capsys):
     assert "1 of 1 target(s) solved" in capsys.readouterr().out
     M = arm.pose(np.load(out)[0, 0])
     assert np.arccos(min(1.0, M[2, 2])) <= 1e-5
+
+
+def test_tolerances_option(capsys):
+    ok = ["ik", "--robot", "kuka-iiwa14", "--random", "2", "--tolerances"]
+    assert main([*ok, "1e-3", "1e-3", "1e-3", "0.01", "0.01", "inf"]) == 0
+    assert "2 of 2 target(s) solved" in capsys.readouterr().out
+    code, err = _fail([*ok, "1e-3", "nan", "1", "0", "0", "0"], capsys)
+    assert code == 2 and "--tolerances must be 6 numbers" in err
+    code, err = _fail([*ok, "1e-3", "-1", "1", "0", "0", "0"], capsys)
+    assert code == 2 and "tolerances must be >= 0" in err

@@ -239,3 +239,68 @@ def test_the_engines_agree_on_2pi_solutions_and_nearest(ur):
         b = fofly.ik.solve(ur, T, seed=2, engine="array", **kw, **TOL)
         np.testing.assert_array_equal(a.n_solutions, b.n_solutions)
         np.testing.assert_allclose(a.joints, b.joints, atol=1e-9)
+
+
+# -- per-axis tolerances (TRAC-IK's bounds) ---------------------------------------------------
+@pytest.fixture(scope="module")
+def planar():
+    """Two links in the x-y plane: a target off the plane is unreachable as a pose."""
+    return robots.from_dh([(0, 0, 0.3, 0, -2.6, 2.6), (0, 0, 0.25, 0, -2.8, 2.8)])
+
+
+def _off_plane(arm, Q, dz=0.05):
+    T = arm.pose(np.asarray(Q, float))
+    T[..., 2, 3] += dz  # along the target's own z axis (the base z: the arm is planar)
+    return T
+
+
+def test_a_loose_bound_on_one_axis_counts_as_met(solve, planar):
+    T = _off_plane(planar, [[0.4, 0.9], [-0.3, 1.2], [1.0, -0.5]])
+    plain = solve(planar, T, restarts=8, seed=0)
+    assert not plain.success.any()  # 5 cm off the plane: unreachable with the defaults
+    loose = solve(planar, T, tolerances=(0, 0, 0.06, 0, 0, 0), seed=0)
+    assert loose.success.all() and loose.settings["mask"].startswith("tolerances")
+    assert np.all(loose.position_error[:, 0] <= 1e-5) and np.all(loose.orientation_error <= 1e-5)
+    M = planar.pose(loose.joints[:, 0])
+    np.testing.assert_allclose(T[:, 2, 3] - M[:, 2, 3], 0.05, atol=1e-12)  # the z offset kept
+    np.testing.assert_allclose(M[:, :2, 3], T[:, :2, 3], atol=1e-5)  # x, y reached
+    tight = solve(planar, T, tolerances=(0, 0, 0.04, 0, 0, 0), restarts=8, seed=0)
+    assert not tight.success.any()  # beyond the bound: the excess is the error
+    np.testing.assert_allclose(tight.position_error[:, 0], 0.01, atol=1e-4)
+
+
+def test_tolerances_same_seed_same_solutions_and_batch_invariance(solve, panda):
+    T = _wrong_orientation(panda, 4, 8)
+    bounds = (1e-3, 1e-3, 1e-3, 0.05, 0.05, np.inf)
+    a = solve(panda, T, tolerances=bounds, seed=[3, 4, 5, 6], **TOL)
+    b = solve(panda, T, tolerances=bounds, seed=[3, 4, 5, 6], **TOL)
+    np.testing.assert_array_equal(a.joints, b.joints)
+    for k in (1, 3):
+        one = solve(panda, T[k], tolerances=bounds, seed=3 + k, **TOL)
+        np.testing.assert_array_equal(one.joints[0], a.joints[k])
+        np.testing.assert_array_equal(one.position_error[0], a.position_error[k])
+    assert _inside(panda, a.joints)
+
+
+def test_the_engines_agree_under_tolerances(panda):
+    T = panda.pose(panda.random_joints(np.random.default_rng(9), 6))
+    bounds = (2e-3, 2e-3, 2e-3, 0.02, 0.02, 0.02)
+    a = fofly.ik.solve(panda, T, tolerances=bounds, seed=1, engine="numba", **TOL)
+    b = fofly.ik.solve(panda, T, tolerances=bounds, seed=1, engine="array", **TOL)
+    assert a.success.all() and b.success.all()
+    np.testing.assert_allclose(a.joints, b.joints, atol=1e-9)
+
+
+def test_bad_tolerances_are_refused(panda):
+    T = panda.pose(np.zeros(7))
+    for bad, match in [
+        ((1, 2, 3), "6 values"),
+        ((0, 0, 0, 0, 0, -1), ">= 0"),
+        ((0, 0, 0, 0, np.nan, 0), ">= 0"),
+    ]:
+        with pytest.raises(ArgumentValueError, match=match):
+            fofly.ik.solve(panda, T, tolerances=bad)
+    with pytest.raises(ArgumentTypeError, match="tolerances must be 6 numbers"):
+        fofly.ik.solve(panda, T, tolerances="loose")
+    with pytest.raises(ArgumentValueError, match="cannot be combined"):
+        fofly.ik.solve(panda, T, tolerances=(0,) * 6, mask="position")
