@@ -11,7 +11,8 @@ Modules by job: :mod:`~fofly.ik.solver` (:func:`solve`: arguments, the result),
 :mod:`~fofly.ik.lm` (the iteration), :mod:`~fofly.ik.array` (the array engine: numpy or
 torch rows), :mod:`~fofly.ik.compiled` (the compiled engine: numba, ``fofly[fast]``),
 :mod:`~fofly.ik.sampling` (restart streams), :mod:`~fofly.ik.selection` (which attempts
-become solutions), :mod:`~fofly.ik.mask` (partial-pose targets), :mod:`~fofly.ik.result`
+become solutions), :mod:`~fofly.ik.mask` (partial-pose targets, per-axis tolerances),
+:mod:`~fofly.ik.posture` (a redundant arm's preferred posture), :mod:`~fofly.ik.result`
 (:class:`IKResult`), :mod:`~fofly.ik.polish`
 (eq. 24 refinement).  The paper's route,
 one HMFOA run per target on the eq. 24 fitness, is :class:`fofly.envs.kinematics.IKProblem`

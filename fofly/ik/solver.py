@@ -279,6 +279,25 @@ def _time_budgets(
     return time_limit, deadline, timeout
 
 
+def _pull(
+    robot: Any, joints: np.ndarray, count: np.ndarray, T: np.ndarray, post: np.ndarray,
+    mk: Any, pos_tol: float, rot_tol: float,
+) -> None:  # fmt: skip
+    """``posture=``: the chosen solutions in ``joints`` (K, P, n) pulled toward ``post``
+    (K, n) in place (:func:`fofly.ik.posture.pull_toward`), each kept only where its reported
+    errors still meet the tolerances."""
+    from .posture import pull_toward
+
+    kk, ss = np.nonzero(np.arange(joints.shape[1]) < count[:, None])
+    if not kk.size:
+        return
+    q = pull_toward(robot, joints[kk, ss], T[kk], post[kk], mk, pos_tol, rot_tol)
+    M = robot.pose(q)[:, :3]
+    p, r = rigid_errors(M, T[kk, :3]) if mk.full else masked_errors(M, T[kk, :3], mk)
+    keep = (p <= pos_tol) & (r <= rot_tol)
+    joints[kk[keep], ss[keep]] = q[keep]
+
+
 def _met(
     count: np.ndarray, pos: np.ndarray, rot: np.ndarray, pos_tol: float, rot_tol: float,
     c: _Consts, joints: np.ndarray,
@@ -471,6 +490,7 @@ def solve(
     num_solutions: int = 1,
     min_distance: float = 0.1,
     nearest: Any = None,
+    posture: Any = None,
     mask: Any = None,
     tolerances: Any = None,
     global_stage: str | None = None,
@@ -519,6 +539,14 @@ def solve(
         joint (continuous, or spanning more than 2 pi) is first moved by whole turns, within
         its limits, to the value nearest the reference; then the Euclidean distance (the
         motion from the reference) orders them.
+    posture:
+        A preferred joint vector ``(n,)`` or ``(K, n)`` (e.g. the middle of the ranges) for a
+        redundant arm: each solution found is pulled toward it within the pose's null space
+        (:mod:`fofly.ik.posture`: steps that change the pose only to second order, each with
+        a correction back onto the target, kept only while the pose still meets ``pos_tol``
+        / ``rot_tol``), after the search; the search and which solutions it finds do not
+        change.  With ``num_solutions > 1`` each solution is pulled on its own (two may end
+        closer than ``min_distance``).
     mask:
         Which parts of the pose count (:mod:`fofly.ik.mask`): None or ``"full"`` (all),
         ``"position"`` (any orientation), ``"xyz+z-axis"`` (the position and the tool's z
@@ -589,6 +617,7 @@ def solve(
         and type(robot) is Robot
         and x0 is None
         and nearest is None
+        and posture is None
         and global_stage is None
         and type(num_solutions) is int
         and num_solutions == 1
@@ -625,6 +654,7 @@ def solve(
     time_limit, deadline, timeout = _time_budgets(time_limit, timeout, t_start)
     X0 = _joints_arg(x0, "x0", K, n, single)
     ref = _joints_arg(nearest, "nearest", K, n, single)
+    post = _joints_arg(posture, "posture", K, n, single)
     mk = FULL_MASK if mask is None else parse_mask(mask)
     mk = parse_tolerances(tolerances, mk)
     c = _consts(robot)
@@ -676,6 +706,8 @@ def solve(
     out = _run(job, engine_name, torch_device)
     count = out.count
     joints = out.solutions  # the engine's own fresh array: finished in place
+    if post is not None:
+        _pull(robot, joints, count, T, post, mk, pos_tol, rot_tol)
     none = count == 0
     any_none = count.item() == 0 if K == 1 else bool(none.any())
     if any_none:

@@ -304,3 +304,20 @@ def test_bad_tolerances_are_refused(panda):
         fofly.ik.solve(panda, T, tolerances="loose")
     with pytest.raises(ArgumentValueError, match="cannot be combined"):
         fofly.ik.solve(panda, T, tolerances=(0,) * 6, mask="position")
+
+
+# -- posture= (a redundant arm pulled toward a joint vector in the null space) ---------------
+def test_posture_pulls_solutions_toward_it_and_keeps_the_tolerances(solve, panda):
+    T = panda.pose(panda.random_joints(np.random.default_rng(11), 8))
+    mid = (panda.lower + panda.upper) / 2
+    free = solve(panda, T, seed=[1, 2, 3, 4, 5, 6, 7, 8], **TOL)
+    pulled = solve(panda, T, seed=[1, 2, 3, 4, 5, 6, 7, 8], posture=mid, **TOL)
+    assert free.success.all() and pulled.success.all() and _inside(panda, pulled.joints)
+    assert np.all(pulled.position_error <= 1e-6) and np.all(pulled.orientation_error <= 1e-6)
+    d_free = np.linalg.norm(free.joints[:, 0] - mid, axis=1)
+    d_pulled = np.linalg.norm(pulled.joints[:, 0] - mid, axis=1)
+    assert np.all(d_pulled <= d_free) and d_pulled.mean() < d_free.mean() - 0.05
+    # batch-invariant and seeded: target 5 alone with its seed, twice
+    for _ in range(2):
+        one = solve(panda, T[5], seed=6, posture=mid, **TOL)
+        np.testing.assert_array_equal(one.joints[0], pulled.joints[5])
