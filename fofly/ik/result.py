@@ -65,6 +65,15 @@ class IKResult:
     length_unit: str = ""
     joint_names: tuple[str, ...] = ()
 
+    @classmethod
+    def _from_fields(cls, fields: dict[str, Any]) -> IKResult:
+        """An IKResult of every field in ``fields`` without the frozen dataclass' per-field
+        ``object.__setattr__`` (the one-target path of :func:`fofly.ik.solve`: a tenth of
+        the time); the same object as ``IKResult(**fields)``."""
+        obj = object.__new__(cls)
+        obj.__dict__.update(fields)
+        return obj
+
     @property
     def num_targets(self) -> int:
         return int(self.success.shape[0])

@@ -336,10 +336,15 @@ def _solve_one(
     stage, on the numba engine: the same checks in the same order, the same job and the same
     answer, with the short per-call path of :func:`fofly.ik.compiled.run_one`."""
     T = _check_targets(targets).reshape(1, 4, 4)
-    pos_tol = check_real("pos_tol", pos_tol, positive=True)
-    rot_tol = check_real("rot_tol", rot_tol, positive=True)
-    max_iter = _bounded_int("max_iter", max_iter, 1, MAX_ITER)
-    min_distance = check_real("min_distance", min_distance, minimum=0.0)
+    # the checks of solve(); a plain float or int in range passes them unchanged
+    if not (type(pos_tol) is float and 0.0 < pos_tol < math.inf):
+        pos_tol = check_real("pos_tol", pos_tol, positive=True)
+    if not (type(rot_tol) is float and 0.0 < rot_tol < math.inf):
+        rot_tol = check_real("rot_tol", rot_tol, positive=True)
+    if not (type(max_iter) is int and 1 <= max_iter <= MAX_ITER):
+        max_iter = _bounded_int("max_iter", max_iter, 1, MAX_ITER)
+    if not (type(min_distance) is float and 0.0 <= min_distance < math.inf):
+        min_distance = check_real("min_distance", min_distance, minimum=0.0)
     time_limit, deadline, timeout = _time_budgets(time_limit, timeout, t_start)
     mk = FULL_MASK if mask is None else parse_mask(mask)
     if tolerances is not None:
@@ -378,16 +383,19 @@ def _solve_one(
         pos, rot = p.reshape(1, 1), r.reshape(1, 1)
         ok = _met(out.count, p, r, pos_tol, rot_tol, c, joints)
     n_sol = np.array([int(ok)], np.int_)
-    return IKResult(
-        success=n_sol > 0, n_solutions=n_sol, iterations=out.iterations,
-        fk_evaluations=out.fk_evaluations, attempts=out.attempts,
-        wall_time=time.perf_counter() - t_start, timed_out=out.timed_out,
-        settings=_settings(
-            pos_tol, rot_tol, max_iter, restarts, 1, min_distance, mk, None, 0, time_limit,
-            timeout, st, "numba",
-        ),
-        robot=robot.name, length_unit=robot.length_unit, joint_names=robot.joint_names,
-        joints=joints, position_error=pos, orientation_error=rot,
+    settings = _settings(
+        pos_tol, rot_tol, max_iter, restarts, 1, min_distance, mk, None, 0, time_limit, timeout,
+        st, "numba",
+    )  # fmt: skip
+    return IKResult._from_fields(
+        dict(
+            joints=joints, success=n_sol > 0, n_solutions=n_sol, position_error=pos,
+            orientation_error=rot, iterations=out.iterations,
+            fk_evaluations=out.fk_evaluations, attempts=out.attempts,
+            wall_time=time.perf_counter() - t_start, timed_out=out.timed_out,
+            settings=settings, robot=robot.name, length_unit=robot.length_unit,
+            joint_names=robot.joint_names,
+        )
     )  # fmt: skip
 
 
