@@ -42,7 +42,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from .._jit import call, jit
-from ..robots.compiled import pose_jacobian
+from ..robots.compiled import pose_jacobian, pose_rows
 from .engine import Job, Outcome
 from .lm import (
     LAMBDA_0,
@@ -59,7 +59,7 @@ from .mask import parse_mask
 from .sampling import START_GROWTH, START_WIDTH, start_box
 from .selection import PATIENCE
 
-__all__ = ["monotonic", "run_compiled", "run_targets", "start_point", "stream_key"]
+__all__ = ["monotonic", "run_compiled", "run_one", "run_targets", "start_point", "stream_key"]
 
 #: The kernel reads a monotonic clock before every attempt (:func:`monotonic`) and returns to
 #: Python after at most ``YIELD_S`` seconds (plus the attempt under way), so a KeyboardInterrupt
@@ -141,6 +141,54 @@ def _rr(T, M, a, b):
     return (T[a, 0] * M[b, 0] + T[a, 1] * M[b, 1]) + T[a, 2] * M[b, 2]
 
 
+@jit(nogil=True, inline="always")
+def _dead(x, b):
+    """``x`` less its bound ``b`` toward 0 (0 inside ``[-b, b]``): the part of an error
+    component beyond its tolerance (:func:`fofly.ik.mask.tolerated_errors`)."""
+    if x > b:
+        return x - b
+    if x < -b:
+        return x + b
+    return 0.0
+
+
+@jit(nogil=True)
+def _tolerated(T, J, e, dx, dy, dz, v0, v1, v2, b, w_pos):
+    """The residual ``e`` and Jacobian ``J`` of per-axis tolerances (``b`` (6,) the bounds):
+    the position difference ``(dx, dy, dz)`` and the rotation vector ``v`` of the error, both
+    in the base frame, turned into the target frame (``R*^T``), each component less its bound
+    toward 0; the Jacobian's rows turned likewise, those of an axis whose bound is infinite
+    zeroed (free), the others kept (a step holds a component that lies within its bound);
+    the position rows weighted by ``w_pos``.  Returns the (position,
+    orientation) errors: the lengths of the parts beyond the bounds (the operations of
+    :meth:`fofly.ik.lm.Solver._tolerated`)."""
+    pt0 = _dead((T[0, 0] * dx + T[1, 0] * dy) + T[2, 0] * dz, b[0])
+    pt1 = _dead((T[0, 1] * dx + T[1, 1] * dy) + T[2, 1] * dz, b[1])
+    pt2 = _dead((T[0, 2] * dx + T[1, 2] * dy) + T[2, 2] * dz, b[2])
+    rt0 = _dead((T[0, 0] * v0 + T[1, 0] * v1) + T[2, 0] * v2, b[3])
+    rt1 = _dead((T[0, 1] * v0 + T[1, 1] * v1) + T[2, 1] * v2, b[4])
+    rt2 = _dead((T[0, 2] * v0 + T[1, 2] * v1) + T[2, 2] * v2, b[5])
+    e[0], e[1], e[2] = pt0 * w_pos, pt1 * w_pos, pt2 * w_pos
+    e[3], e[4], e[5] = rt0, rt1, rt2
+    f0 = w_pos if b[0] < math.inf else 0.0
+    f1 = w_pos if b[1] < math.inf else 0.0
+    f2 = w_pos if b[2] < math.inf else 0.0
+    g0 = 1.0 if b[3] < math.inf else 0.0
+    g1 = 1.0 if b[4] < math.inf else 0.0
+    g2 = 1.0 if b[5] < math.inf else 0.0
+    for j in range(J.shape[1]):
+        x0, x1, x2 = J[0, j], J[1, j], J[2, j]
+        y0, y1, y2 = J[3, j], J[4, j], J[5, j]
+        J[0, j] = ((T[0, 0] * x0 + T[1, 0] * x1) + T[2, 0] * x2) * f0
+        J[1, j] = ((T[0, 1] * x0 + T[1, 1] * x1) + T[2, 1] * x2) * f1
+        J[2, j] = ((T[0, 2] * x0 + T[1, 2] * x1) + T[2, 2] * x2) * f2
+        J[3, j] = ((T[0, 0] * y0 + T[1, 0] * y1) + T[2, 0] * y2) * g0
+        J[4, j] = ((T[0, 1] * y0 + T[1, 1] * y1) + T[2, 1] * y2) * g1
+        J[5, j] = ((T[0, 2] * y0 + T[1, 2] * y1) + T[2, 2] * y2) * g2
+    pos = math.sqrt((pt0 * pt0 + pt1 * pt1) + pt2 * pt2)
+    return pos, math.sqrt((rt0 * rt0 + rt1 * rt1) + rt2 * rt2)
+
+
 @jit(nogil=True)
 def _evaluate(bases, c0, axes, prism, w_pos, T, q, frames, M, J, e, mk):
     """Pose, weighted Jacobian and residual ``e`` of ``q``: returns (E, pos, rot).
@@ -165,6 +213,9 @@ def _evaluate(bases, c0, axes, prism, w_pos, T, q, frames, M, J, e, mk):
             J[0, i] *= w_pos
             J[1, i] *= w_pos
             J[2, i] *= w_pos
+    elif mode == 4:  # per-axis tolerances in the target frame: ``sc`` holds the bounds
+        f = rot / sn if sn > 1e-300 else 1.0
+        pos, rot = _tolerated(T, J, e, dx, dy, dz, w0 * f, w1 * f, w2 * f, sc, w_pos)
     else:
         pos = math.sqrt(((dx * dx) * ct[0] + (dy * dy) * ct[1]) + (dz * dz) * ct[2])
         e[0], e[1], e[2] = dx * (w_pos * sc[0]), dy * (w_pos * sc[1]), dz * (w_pos * sc[2])
@@ -445,6 +496,100 @@ def _chain_arrays(robot: Any) -> tuple[Any, ...]:
     return chain
 
 
+_KERNEL_ARGS: weakref.WeakKeyDictionary[Any, dict[Any, tuple[Any, ...]]] = (
+    weakref.WeakKeyDictionary()
+)
+_MASKS: dict[Any, tuple[Any, ...]] = {}  # a Mask -> its kernel arguments (mode, scale, counted)
+
+
+def _kernel_chain(robot: Any, S: int, circular: Any) -> tuple[tuple[Any, ...], np.ndarray]:
+    """(the chain's kernel arguments with the start box of ``S`` solutions, the joints compared
+    on the circle), built once per robot and kind of call."""
+    per = _KERNEL_ARGS.get(robot)
+    if per is None:
+        per = _KERNEL_ARGS[robot] = {}
+    key = (S > 1, None if circular is None else np.asarray(circular, np.bool_).tobytes())
+    hit = per.get(key)
+    if hit is None:
+        chain = _chain_arrays(robot)
+        lo, hi = (np.array(b, np.float64, order="C") for b in start_box(robot, circular, S))
+        chain = (*chain[:4], lo, hi, *chain[6:])  # the start box depends on S and circular
+        circ = np.array(chain[8] if circular is None else circular, np.bool_, order="C")
+        hit = per[key] = (chain, circ)
+    return hit
+
+
+def _mask_args(mask: Any) -> tuple[Any, ...]:
+    """The kernel's ``mk`` argument for a :class:`fofly.ik.mask.Mask` (None: the whole pose)."""
+    mask = parse_mask(None) if mask is None else mask
+    mk = _MASKS.get(mask)
+    if mk is None:
+        if len(_MASKS) >= 256:
+            _MASKS.clear()
+        mk = _MASKS[mask] = (
+            np.int64(mask.mode),
+            np.array(mask.kernel_scale, np.float64, order="C"),
+            np.array(mask.counted, np.float64, order="C"),
+        )
+    return mk
+
+
+_BLOCKS: dict[tuple[int, int, int, float], tuple[np.ndarray, np.ndarray]] = {}
+
+
+def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
+    """The kernel's per-target state, in three blocks: (next_a, count, iters, evals, last_new,
+    cap) int64, (chosen (K, S, n) NaN, best_q (K, n) NaN, best_E inf, spent ``spent0``)
+    float64, (settled, expired) bool; ``cap`` is left for the caller to fill.  The first two
+    blocks are copies of templates kept for small batches."""
+    key = (K, S, n, spent0)
+    m, nK = K * S * n, K * n
+    hit = _BLOCKS.get(key)
+    if hit is None:
+        ints = np.zeros((6, K), np.int64)
+        ints[4].fill(-1)  # last_new: the attempt of each target's latest solution
+        floats = np.empty(m + nK + 2 * K)
+        floats[: m + nK].fill(np.nan)
+        floats[m + nK : m + nK + K].fill(np.inf)
+        floats[m + nK + K :].fill(spent0)
+        if K * S <= 8:
+            if len(_BLOCKS) >= 64:
+                _BLOCKS.clear()
+            _BLOCKS[key] = (ints, floats)
+        ints, floats = ints.copy(), floats.copy()
+    else:
+        ints, floats = hit[0].copy(), hit[1].copy()
+    flags = np.zeros((2, K), np.bool_)
+    return (
+        ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], floats[:m].reshape(K, S, n),
+        floats[m : m + nK].reshape(K, n), floats[m + nK : m + nK + K], floats[m + nK + K :],
+        flags[0], flags[1],
+    )  # fmt: skip
+
+
+def _drive(
+    args: tuple[Any, ...], K: int, cap: Any, spent: Any, timeout: float, expired: Any,
+    circ: Any, mk: Any, last_new: Any, deadline: float | None,
+) -> bool:  # fmt: skip
+    """Call the kernel until every target is settled (True: the deadline stopped it first).
+
+    The kernel returns to Python at least every :data:`YIELD_S` seconds (a KeyboardInterrupt
+    is raised then) and is called again where it stopped; no attempt starts after the
+    deadline."""
+    k0 = 0
+    while k0 < K:
+        remaining = YIELD_S
+        if deadline is not None:
+            remaining = min(remaining, deadline - time.perf_counter())
+            if remaining <= 0.0:
+                return True
+        k0 = call(
+            run_targets, *args, k0, K, cap, spent, timeout, expired, remaining, circ, mk,
+            last_new, PATIENCE,
+        )  # fmt: skip
+    return False
+
+
 def run_compiled(job: Job) -> Outcome:
     """Solve ``job`` with the compiled kernel (numpy targets).
 
@@ -454,60 +599,82 @@ def run_compiled(job: Job) -> Outcome:
     """
     robot = job.robot
     K, n, S = job.num_targets, robot.dof, job.num_solutions
-    chain = _chain_arrays(robot)
-    lo, hi = (np.array(b, np.float64, order="C") for b in start_box(robot, job.circular, S))
-    chain = (*chain[:4], lo, hi, *chain[6:])  # the start box depends on S and circular
-    circ = np.array(chain[8] if job.circular is None else job.circular, np.bool_, order="C")
-    mask = job.mask if job.mask is not None else parse_mask(None)
-    mk = (
-        np.int64(mask.mode),
-        np.array(mask.scale, np.float64, order="C"),
-        np.array(mask.counted, np.float64, order="C"),
-    )
+    chain, circ = _kernel_chain(robot, S, job.circular)
+    mk = _mask_args(job.mask)
     # fresh writable copies: numba compiles one specialisation per array flag set
     T = np.array(job.targets[:, :3, :], np.float64, order="C")
     st = job.streams
     keys = np.array(st.keys, np.uint64, order="C")
     index = np.array(st.index, np.uint64, order="C")
     fixed = np.array(job.fixed, np.float64, order="C")
-    counters = np.zeros((4, K), np.int64)  # next_a, count, iters, evals
-    next_a, count, iters, evals = counters
-    chosen = np.empty((K, S, n))
-    chosen.fill(np.nan)
-    best_q = np.empty((K, n))
-    best_q.fill(np.nan)
-    best_E = np.empty(K)
-    best_E.fill(np.inf)
-    flags = np.zeros((2, K), np.bool_)  # settled, expired
-    settled, expired = flags
-    last_new = np.full(K, -1, np.int64)  # the attempt of each target's latest solution
+    next_a, count, iters, evals, last_new, cap, chosen, best_q, best_E, spent, settled, expired = (
+        _state(K, S, n, job.spent)
+    )
     if job.cap is None:
-        cap = np.empty(K, np.int64)
         cap.fill(job.attempts)
     else:
-        cap = np.array(job.caps(), np.int64, order="C")
-    spent = np.empty(K)
-    spent.fill(job.spent)
+        cap[:] = job.caps()
     timeout = math.inf if job.timeout is None else float(job.timeout)
     args = (
         *chain, T, keys, index, fixed, job.restarts, S, job.min_distance, job.pos_tol,
         job.rot_tol, job.max_iter, _BOX, _CONSTS, next_a, count, chosen, best_q, best_E,
         iters, evals, settled,
     )  # fmt: skip
-    timed_out = False
-    k0 = 0
-    while k0 < K:
-        remaining = YIELD_S
-        if job.deadline is not None:
-            remaining = min(remaining, job.deadline - time.perf_counter())
-            if remaining <= 0.0:
-                timed_out = True
-                break
-        k0 = call(
-            run_targets, *args, k0, K, cap, spent, timeout, expired, remaining, circ, mk,
-            last_new, PATIENCE,
-        )  # fmt: skip
+    timed_out = _drive(args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline)
     return Outcome(
         chosen, count, best_q, iters, evals, next_a, timed_out or bool(expired.any()),
         expired=expired,
     )  # fmt: skip
+
+
+#: robot -> (the kernel's chain arguments for one solution, the circular joints, no fixed
+#: attempt (1, 0, n)) of :func:`run_one`, keyed also by the circular joints asked for
+_SINGLE: weakref.WeakKeyDictionary[Any, tuple[Any, ...]] = weakref.WeakKeyDictionary()
+
+
+def run_one(
+    robot: Any, T: np.ndarray, keys: np.ndarray, index: np.ndarray, restarts: int,
+    attempts: int, min_distance: float, pos_tol: float, rot_tol: float, max_iter: int,
+    mask: Any, circular: Any, deadline: float | None, timeout: float | None,
+) -> tuple[Outcome, np.ndarray]:  # fmt: skip
+    """:func:`run_compiled` of one target (1, 4, 4) with one solution and no fixed attempt
+    (the short path of :func:`fofly.ik.solve`), and the end pose (1, 4, 4) of its slot (the
+    solution, else the best attempt; NaN when none started) from the FK kernel that
+    :meth:`fofly.robots.Robot.pose` runs.  ``keys`` (1, 2) / ``index`` (1,) its stream
+    (C-contiguous, writable, read only here), ``attempts`` the attempts it may start."""
+    n = robot.dof
+    hit = _SINGLE.get(robot)
+    if hit is None or hit[0] is not circular:
+        hit = _SINGLE[robot] = (circular, *_kernel_chain(robot, 1, circular), np.zeros((1, 0, n)))
+    _, chain, circ, fixed = hit
+    mk = _mask_args(mask)
+    next_a, count, iters, evals, last_new, cap, chosen, best_q, best_E, spent, settled, expired = (
+        _state(1, 1, n, 0.0)
+    )
+    cap[0] = attempts
+    args = (
+        *chain, np.array(T[:, :3, :], np.float64, order="C"), keys, index, fixed, restarts,
+        1, min_distance, pos_tol, rot_tol, max_iter, _BOX, _CONSTS, next_a, count, chosen,
+        best_q, best_E, iters, evals, settled,
+    )  # fmt: skip
+    tmo = math.inf if timeout is None else timeout
+    if deadline is None:  # _drive without a deadline
+        k0 = 0
+        while k0 < 1:
+            k0 = call(
+                run_targets, *args, 0, 1, cap, spent, tmo, expired, YIELD_S, circ, mk,
+                last_new, PATIENCE,
+            )  # fmt: skip
+        timed_out = False
+    else:
+        timed_out = _drive(args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline)
+    if count[0] == 0:
+        chosen[0, 0] = best_q[0]  # no solution: the best attempt, for a look
+    M = np.empty((1, 4, 4))
+    if not math.isnan(chosen.item(0)):
+        call(pose_rows, chain[0], chain[3], chosen.reshape(1, n), M)
+    out = Outcome(
+        chosen, count, best_q, iters, evals, next_a, timed_out or bool(expired[0]),
+        expired=expired,
+    )  # fmt: skip
+    return out, M
