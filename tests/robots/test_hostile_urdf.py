@@ -49,7 +49,7 @@ class TestScaling:
         links = [f"link_{i}" for i in range(n_links)] + ["link_0"]  # one duplicate, at the end
         text = _urdf([], links)
         best = np.inf
-        for _ in range(3):
+        for _ in range(7):  # the best of 7: a loaded machine stalls some of them
             t0 = time.perf_counter()
             with pytest.raises(URDFError, match=r"link name\(s\) \['link_0'\] appear more"):
                 parse_urdf(text, "link_1")
