@@ -32,6 +32,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .._optional import importable
 from .._seeding import data_generator
 from ..errors import (
     ArgumentTypeError,
@@ -40,7 +41,7 @@ from ..errors import (
     check_int,
     refuse_unknown_kwargs,
 )
-from .base import Problem, is_torch
+from .base import CompiledFitness, Problem, is_torch
 
 __all__ = [
     "FUNCTIONS",
@@ -160,6 +161,23 @@ FUNCTIONS: dict[str, _Spec] = {
 """Table 2 of the paper, by env name: paper key, formula, search space, minimiser."""
 
 
+def _compiled(spec: _Spec, problem: Problem, shift: np.ndarray | None) -> CompiledFitness | None:
+    """The compiled kernel of ``spec`` on ``problem``'s box (:mod:`._functions_compiled`),
+    offset by ``shift`` if given, or ``None`` (no numba, no kernel for this function, or
+    the kernel does not give the formula's bits on this machine)."""
+    if not importable("numba"):
+        return None
+    from . import _functions_compiled as fc
+
+    if spec.name not in fc.CODES:
+        return None
+    code = fc.CODES.index(spec.name)
+    if not fc.offered(code, spec.formula, problem.lower, problem.upper):
+        return None
+    o = np.zeros(problem.dim) if shift is None else np.array(shift, dtype=np.float64)
+    return CompiledFitness(fc.fitness, (code, o, shift is not None))
+
+
 def _check_function(function: Any) -> _Spec:
     if not isinstance(function, str):
         raise ArgumentTypeError(
@@ -224,6 +242,15 @@ class BenchmarkFunction(Problem):
 
     def fitness(self, X: Any) -> Any:
         return self.definition.formula(X, _namespace(X))
+
+    def compiled_fitness(self) -> CompiledFitness | None:
+        """The function as a compiled kernel with :meth:`fitness`'s bits (a fused run), or
+        ``None``: offered with numba installed for Sphere, Rosenbrock, Schwefel 1.2,
+        Griewank, Rastrigin and Schaffer; Schwefel 2.22 and Ackley stay on the numpy path
+        (numpy's own SIMD ``exp``/``log`` give other bits than the C library's)."""
+        if type(self).fitness is not BenchmarkFunction.fitness:
+            return None  # a subclass that changed the formula
+        return _compiled(self.definition, self, None)
 
 
 class Sphere(BenchmarkFunction):
@@ -351,3 +378,11 @@ class ShiftedFunction(BenchmarkFunction):
         if R is not None:
             Z = xp.matmul(Z, R.T if not is_torch(R) else R.mT)
         return self.definition.formula(Z, xp)
+
+    def compiled_fitness(self) -> CompiledFitness | None:
+        """The shifted function as a compiled kernel (:meth:`BenchmarkFunction.compiled_fitness`),
+        or ``None``; never for a rotated form (its rotation is a BLAS product, whose order of
+        summation depends on the batch)."""
+        if type(self).fitness is not ShiftedFunction.fitness or self.rotation is not None:
+            return None
+        return _compiled(self.definition, self, self.shift)

@@ -63,7 +63,7 @@ def test_what_is_not_offered():
     problem = fofly.make("YuMiIK")
     fit = problem.compiled_fitness()
     assert isinstance(fit, CompiledFitness)
-    assert fofly.make("Sphere", dim=3).compiled_fitness() is None  # not (yet) offered
+    assert fofly.make("Ackley", dim=3).compiled_fitness() is None  # not offered
     gen = fofly.algorithms.make("hmfoa", problem, pop_size=6, max_iter=3, update="generation")
     X = gen.ask()
     assert gen.step_fused(fit) is None  # before the initialisation is told
