@@ -240,7 +240,8 @@ class _Loop:
             if fused is not None and pending is None and algo.initialized:
                 out = algo.step_fused(fused)  # a whole iteration in compiled code
                 if out is not None:
-                    problem._record(*out)
+                    for X, F in out if isinstance(out, list) else [out]:
+                        problem._record(X, F)
             if out is None:
                 if pending is not None:
                     X, pending = pending, None

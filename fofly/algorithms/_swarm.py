@@ -16,6 +16,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .._jit import call
+from .._optional import importable
 from ..errors import ArgumentValueError, check_real
 from ._bounds import check_bound, clip, rule21
 from .base import Algorithm, StateField
@@ -104,6 +106,51 @@ class SwarmFOA(Algorithm):
             return rule21(S, self.lower, self.upper, u[:, 2 * m * ns :].reshape(S.shape))
         return clip(S, self.lower, self.upper, out=S)
 
+    def fused_iteration(self, fitness: Any) -> list[tuple[np.ndarray, np.ndarray]] | None:
+        """The generation in one compiled kernel (:mod:`._foa_compiled`) and one call of the
+        problem's compiled fitness: the same bits as its ask and tell.
+        Offered with numba installed, for FOA's smell and SFOA's signed one (a subclass
+        that changes ``propose``, ``observe`` or ``_smell`` keeps ask/tell)."""
+        cls = type(self)
+        signs = _FUSED_SMELLS.get(cls._smell)
+        if signs is None or cls.propose is not SwarmFOA.propose:
+            return None
+        if cls.observe is not SwarmFOA.observe or self._gen == 0 or self._xi is not None:
+            return None
+        if not importable("numba"):
+            return None
+        from . import _foa_compiled
+
+        m, D, R = self.pop_size, self.dim, self.runs
+        ns = 1 if self._shared_step() else D
+        rule = self.params["bound"] == "rule21"
+        u = self.random(2 * m * ns + (m * D if rule else 0))  # what propose() draws
+        X, F = np.empty((R, m, D)), np.empty((R, m))
+        XI, YI = np.empty((R, m, D)), np.empty((R, m, D))
+        widths = np.ascontiguousarray(self._widths[:, 0], dtype=np.float64)
+        lo, up = self.lower, self.upper
+        fc = _foa_compiled
+        call(
+            fc.swarm_flies,
+            self._xa,
+            self._ya,
+            u,
+            widths,
+            ns,
+            signs,
+            rule,
+            lo,
+            up,
+            up - lo,
+            XI,
+            YI,
+            X,
+        )
+        call(fitness.kernel, X.reshape(R * m, D), F.reshape(R * m), fitness.args)
+        call(fc.swarm_vision, self._fstar, F, XI, YI, self._xa, self._ya)
+        self._gen += 1
+        return [(X, F)]
+
     def observe(self, X: np.ndarray, F: np.ndarray) -> None:
         assert self._xi is not None and self._yi is not None  # set by propose()
         r = np.arange(self.runs)
@@ -115,3 +162,8 @@ class SwarmFOA(Algorithm):
         self._fstar[move] = fb[move]
         self._xi = self._yi = None
         self._gen += 1  # generation 0 is the initialisation; each later one an iteration
+
+
+#: the smells a compiled generation computes: ``_smell`` -> whether S carries the quadrant
+#: signs (SFOA adds its own, :mod:`.sfoa`)
+_FUSED_SMELLS: dict[Any, bool] = {SwarmFOA._smell: False}

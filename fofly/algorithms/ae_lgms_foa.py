@@ -30,6 +30,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .._jit import call
 from ..errors import ArgumentValueError, check_bool, check_real
 from ._bounds import clip
 from .base import StateField
@@ -110,6 +111,29 @@ class AELGMSFOA(IncumbentSwarm):
         if self._phase == "start":
             return super().propose()
         return self._flies(self._nflies)
+
+    def fused_iteration(self, fitness: Any) -> list[tuple[np.ndarray, np.ndarray]] | None:
+        """The generation in one compiled kernel (:mod:`._foa_compiled`): the
+        flies, their fitness, ``X_Av`` and its fitness, the candidate and the vision -- the
+        same bits as its two asks and tells.  Offered with numba installed."""
+        if not self._fused_ready(AELGMSFOA) or self._avg is not None:
+            return None
+        from . import _foa_compiled
+
+        k, D, R = self._nflies, self.dim, self.runs
+        rule = self.params["bound"] == "rule21"
+        u = self.random(2 * k * D if rule else k * D)  # what _flies() draws
+        X, F = np.empty((R, k, D)), np.empty((R, k))
+        Xa, Fa = np.empty((R, D)), np.empty(R)
+        lo, up, fc = self.lower, self.upper, _foa_compiled
+        call(fc.flies, self._xa, u, float(self._omega(self._gen)), rule, lo, up, up - lo, X)
+        call(fitness.kernel, X.reshape(R * k, D), F.reshape(R * k), fitness.args)
+        best = np.empty(R, dtype=np.intp)
+        call(fc.elite_mean, F, X, self._k, lo, up, Xa, best)
+        call(fitness.kernel, Xa, Fa, fitness.args)
+        call(fc.averaged_vision, self._fstar, F, X, best, Fa, Xa, self._xa)
+        self._end_generation()
+        return [(X, F), (Xa[:, None, :], Fa[:, None])]
 
     def observe(self, X: np.ndarray, F: np.ndarray) -> bool:
         if self._phase == "start":

@@ -258,7 +258,7 @@ class Algorithm:
         """
         raise NotImplementedError(f"{type(self).__name__} must implement observe()")
 
-    def fused_iteration(self, fitness: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    def fused_iteration(self, fitness: Any) -> Any:
         """Run one whole iteration in compiled code, evaluating through ``fitness``; or ``None``.
 
         The optional hook of a *fused* run: ``fitness`` is a problem's
@@ -266,24 +266,31 @@ class Algorithm:
         numba-compiled code can call).  Do exactly what the iteration's asks and tells would
         do -- the same draws from the same generators, the same candidates, the same update
         order, the same state afterwards -- and return every evaluation of the iteration in
-        the order the asks would have made them: ``X`` ``(k, runs, dim)`` and ``F``
-        ``(k, runs)`` (k asks of one candidate per run, or one ask of k, laid out fly-major).
-        The base then counts them and keeps the bests (:meth:`step_fused`).  Return
-        ``None`` (the default) where no compiled iteration applies (this state, these
-        settings, no numba): the caller goes on with ask/tell.  Called only between
-        iterations (after the initialisation, with no ask pending).
+        the order the asks would have made them, in one of two forms:
+
+        * ``(X, F)``, arrays ``(k, runs, dim)`` and ``(k, runs)``: k asks of one candidate
+          per run, laid out fly-major (HMFOA's real-time flies);
+        * a ``list`` of ``(X, F)`` pairs, one per ask, each as that ask and its tell would
+          hold it: ``(runs, n, dim)`` and ``(runs, n)`` (a generation of n flies is one
+          pair; AE-LGMS-FOA's flies and then its averaged point are two).
+
+        The base then counts them and keeps the bests as the tells would
+        (:meth:`step_fused`).  Return ``None`` (the default) where no compiled iteration
+        applies (this state, these settings, no numba): the caller goes on with ask/tell.
+        Called only between iterations (after the initialisation, with no ask pending).
         """
         return None
 
-    def step_fused(self, fitness: Any) -> tuple[np.ndarray, np.ndarray] | None:
+    def step_fused(self, fitness: Any) -> Any:
         """One iteration through :meth:`fused_iteration`, for a loop that owns the problem.
 
-        Returns ``(X, F)`` (``(k, runs, dim)``, ``(k, runs)``, in evaluation order) after
-        counting them (``nfev``, the bests, ``ntold``, ``nit``) as the k tells would, so the
-        caller can record them on the problem; ``None`` when the algorithm offers no
-        compiled iteration here (nothing changed: ask and tell instead).  Not offered while
-        an ask is pending, before the initialisation is told, once the run is complete, or
-        with a budget in evaluations (an iteration may not fit it).
+        Returns what :meth:`fused_iteration` returned (``(X, F)`` or a list of them, in
+        evaluation order) after counting them (``nfev``, the bests, ``ntold``, ``nit``) as
+        the tells would, so the caller can record them on the problem; ``None`` when the
+        algorithm offers no compiled iteration here (nothing changed: ask and tell
+        instead).  Not offered while an ask is pending, before the initialisation is told,
+        once the run is complete, or with a budget in evaluations (an iteration may not fit
+        it).
         """
         if (
             self._pending is not None
@@ -295,6 +302,9 @@ class Algorithm:
         out = self.fused_iteration(fitness)
         if out is None:
             return None
+        if isinstance(out, list):
+            self._count_asks(out)
+            return out
         X, F = out
         k = F.shape[0]
         if F.shape != (k, self.runs) or X.shape != (k, self.runs, self.dim):
@@ -314,6 +324,30 @@ class Algorithm:
         self._ntold += k
         self._nit += 1
         return X, F
+
+    def _count_asks(self, asks: list[tuple[np.ndarray, np.ndarray]]) -> None:
+        """The book-keeping of one tell per ``(X, F)`` of ``asks`` (``(runs, n, dim)``,
+        ``(runs, n)``), then one iteration: what :meth:`tell` does, less ``observe``."""
+        best = []
+        for X, F in asks:
+            n = F.shape[1] if F.ndim == 2 else -1
+            if F.shape != (self.runs, n) or X.shape != (self.runs, n, self.dim):
+                raise ValueError(
+                    f"fused_iteration's asks must be X (runs, n, dim) and F (runs, n), got "
+                    f"{X.shape} and {F.shape}"
+                )
+            fk, xk = incumbents(X, F, self._arange)
+            if np.isnan(fk).any():
+                raise ValueError("the compiled fitness gave NaN; every fitness must be a number")
+            best.append((n, fk, xk))
+        for n, fk, xk in best:
+            self._nfev += n
+            better = fk < self._best_f
+            if better.any():
+                np.copyto(self._best_f, fk, where=better)
+                np.copyto(self._best_x, xk, where=better[:, None])
+            self._ntold += 1
+        self._nit += 1
 
     # -- padding (runs that ask fewer candidates than the others) ----------------------------
     def pad_asks(

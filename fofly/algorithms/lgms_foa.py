@@ -36,6 +36,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+from .._jit import call
+from .._optional import importable
 from ..errors import ArgumentValueError, check_choice, check_real
 from ._bounds import check_bound, clip, rule21
 from .base import Algorithm, StateField
@@ -125,6 +127,44 @@ class IncumbentSwarm(Algorithm):
                 return self._xa[:, None, :]
             self._phase, self._gen = "flies", 0  # best-fly start: the point is not evaluated
         return self._flies(self.pop_size)
+
+    def _fused_ready(self, cls: type) -> bool:
+        """Whether a compiled generation may stand for this class's asks and tells: the
+        methods it mirrors are ``cls``'s own, the run is between generations, numba imports."""
+        own = type(self)
+        for name in ("propose", "observe", "_flies", "_bound", "_accept", "_end_generation"):
+            if getattr(own, name) is not getattr(cls, name):
+                return False
+        return self._phase == "flies" and self._gen > 0 and importable("numba")
+
+    def fused_iteration(self, fitness: Any) -> list[tuple[np.ndarray, np.ndarray]] | None:
+        """The generation in one compiled kernel (:mod:`._foa_compiled`) and one call of
+        the problem's compiled fitness: the same bits as its ask and tell.
+        Offered with numba installed (AE-LGMS-FOA offers its own)."""
+        if not self._fused_ready(IncumbentSwarm):
+            return None
+        from . import _foa_compiled
+
+        k, D, R = self.pop_size, self.dim, self.runs
+        rule = self.params["bound"] == "rule21"
+        u = self.random(2 * k * D if rule else k * D)  # what _flies() draws
+        X, F = np.empty((R, k, D)), np.empty((R, k))
+        lo, up = self.lower, self.upper
+        call(
+            _foa_compiled.flies,
+            self._xa,
+            u,
+            float(self._omega(self._gen)),
+            rule,
+            lo,
+            up,
+            up - lo,
+            X,
+        )
+        call(fitness.kernel, X.reshape(R * k, D), F.reshape(R * k), fitness.args)
+        call(_foa_compiled.vision, self._fstar, F, X, self._xa)
+        self._end_generation()
+        return [(X, F)]
 
     def _accept(self, X: np.ndarray, F: np.ndarray) -> None:
         """Vision: move to the best of ``X`` (R, n, D) if it is strictly better than f*."""

@@ -25,7 +25,7 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from ._swarm import SwarmFOA, _dist
+from ._swarm import _FUSED_SMELLS, SwarmFOA, _dist
 
 __all__ = ["SFOA"]
 
@@ -46,3 +46,6 @@ class SFOA(SwarmFOA):
         S = np.divide(1.0, _dist(X, Y))
         S[(X < 0) != (Y < 0)] *= -1.0  # sgn(X) sgn(Y) / Dist, with sgn(0) = +1
         return S
+
+
+_FUSED_SMELLS[SFOA._smell] = True  # the compiled generation's signed smell

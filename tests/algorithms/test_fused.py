@@ -1,5 +1,6 @@
-"""Fused runs (issue 20.2): HMFOA's compiled iteration on the IK problem's compiled fitness
-gives the ask/tell path's bits; the contract's refusals."""
+"""Fused runs (issue 20.2): every built-in's compiled iteration (HMFOA, the FOA family) on
+every built-in problem's compiled fitness (the IK problem, Table 2's functions and their
+shifted forms) gives the ask/tell path's bits; the contract's refusals."""
 
 from __future__ import annotations
 
@@ -13,11 +14,72 @@ from fofly.envs import CompiledFitness
 pytest.importorskip("numba")
 
 
-def _pair(monkeypatch, fused: bool, **kw):
+def _pair(monkeypatch, fused: bool, problem="YuMiIK", algorithm="hmfoa", **kw):
     monkeypatch.setattr(runner, "FUSED_MIN_EVALS", 0 if fused else 10**18)
-    problem = fofly.make("YuMiIK")
-    res = fofly.minimize(problem, "hmfoa", **kw)
+    problem = fofly.make(problem, **({} if problem == "YuMiIK" else {"dim": 5}))
+    res = fofly.minimize(problem, algorithm, **kw)
     return problem, res
+
+
+def _same(pa, a, pb, b):
+    """The two runs' results, algorithm states and problem records are the same bits."""
+    for key in ("x", "fun", "nfev", "history", "history_nfev"):
+        assert np.array_equal(a[key], b[key]), key
+    sa, sb = a.algorithm.state_dict(), b.algorithm.state_dict()
+    assert sa["rng"] == sb["rng"] and sa["nit"] == sb["nit"] and sa["ntold"] == sb["ntold"]
+    for k, v in sa["state"].items():
+        assert np.array_equal(np.asarray(v), np.asarray(sb["state"][k])), k
+    assert pa.nfev == pb.nfev and pa.best_fitness == pb.best_fitness
+    assert np.array_equal(pa.best_x, pb.best_x)
+
+
+def _offering():
+    """Every built-in problem that offers a compiled fitness (at D = 5), by id."""
+    ids = [i.removeprefix("fofly/").removesuffix("-v0") for i in fofly.envs.problem_ids()]
+    ids = [i for i in ids if i not in ("BBOB", "CEC2022", "IK")]  # made with other kwargs
+    kw = {"YuMiIK": {}}
+    return [i for i in ids if fofly.make(i, **kw.get(i, {"dim": 5})).compiled_fitness()]
+
+
+FUSED = ("foa", "sfoa", "ifoa", "lgms-foa", "ae-lgms-foa", "hmfoa")
+
+
+def test_the_problems_that_offer_a_kernel():
+    names = set(_offering())
+    table2 = {"Sphere", "Rosenbrock", "Schwefel12", "Griewank", "Rastrigin", "Schaffer"}
+    assert names == {"YuMiIK"} | table2 | {f"Shifted{n}" for n in table2}
+    for name in fofly.algorithms.available():  # every built-in with a compiled iteration
+        cls = fofly.algorithms.get(name)
+        offers = cls.fused_iteration is not fofly.algorithms.Algorithm.fused_iteration
+        assert offers == (name in FUSED), name
+
+
+@pytest.mark.parametrize("algorithm", FUSED)
+def test_every_fused_builtin_gives_the_ask_tell_bits_on_every_problem(monkeypatch, algorithm):
+    kw = dict(pop_size=6, max_iter=6, seed=[3, 4], runs=2, algorithm=algorithm)
+    for problem in _offering():
+        pa, a = _pair(monkeypatch, True, problem, **kw)
+        pb, b = _pair(monkeypatch, False, problem, **kw)
+        _same(pa, a, pb, b)
+
+
+@pytest.mark.parametrize(
+    ("algorithm", "hyper"),
+    [
+        ("foa", {"bound": "rule21", "step": "shared"}),
+        ("sfoa", {"zone": (-5.0, 5.0), "bound": "rule21"}),
+        ("ifoa", {"bound": "rule21", "local": 0.3}),
+        ("lgms-foa", {"bound": "rule21", "start": "best-fly"}),
+        ("ae-lgms-foa", {"bound": "rule21", "match_budget": True}),
+        ("ae-lgms-foa", {"start": "best-fly", "elite": 0.3}),
+    ],
+)
+def test_the_fused_family_with_other_settings(monkeypatch, algorithm, hyper):
+    kw = dict(pop_size=7, max_iter=12, seed=[5, 6, 7], runs=3, algorithm=algorithm, **hyper)
+    for problem in ("ShiftedRastrigin", "Schaffer"):
+        pa, a = _pair(monkeypatch, True, problem, **kw)
+        pb, b = _pair(monkeypatch, False, problem, **kw)
+        _same(pa, a, pb, b)
 
 
 @pytest.mark.parametrize(
@@ -30,14 +92,8 @@ def test_fused_hmfoa_on_the_ik_gives_the_ask_tell_bits(monkeypatch, hyper):
     pa, a = _pair(monkeypatch, True, **kw)
     pb, b = _pair(monkeypatch, False, **kw)
     assert a.algorithm.ntold == b.algorithm.ntold == 1 + 9 * 15
-    for key in ("x", "fun", "nfev", "history", "history_nfev"):
-        assert np.array_equal(a[key], b[key]), key
-    sa, sb = a.algorithm.state_dict(), b.algorithm.state_dict()
-    assert sa["rng"] == sb["rng"] and sa["nit"] == sb["nit"] == 15
-    for k, v in sa["state"].items():
-        assert np.array_equal(np.asarray(v), np.asarray(sb["state"][k])), k
-    assert pa.nfev == pb.nfev and pa.best_fitness == pb.best_fitness
-    assert np.array_equal(pa.best_x, pb.best_x)
+    assert a.algorithm.nit == 15
+    _same(pa, a, pb, b)
 
 
 def test_a_fused_run_continues_a_checkpoint_bit_for_bit(monkeypatch, tmp_path):
@@ -69,10 +125,19 @@ def test_what_is_not_offered():
     assert gen.step_fused(fit) is None  # before the initialisation is told
     gen.tell(X, problem.evaluate(X))
     assert gen.step_fused(fit) is None and gen.nit == 0  # generation updates: ask/tell
-    foa = fofly.algorithms.make("foa", problem, pop_size=6, max_iter=3)
-    X = foa.ask()
-    foa.tell(X, problem.evaluate(X))
-    assert foa.step_fused(fit) is None  # no compiled iteration
+    cma = fofly.algorithms.make("cma-es", problem, pop_size=6, max_iter=3)
+    X = cma.ask()
+    cma.tell(X, problem.evaluate(X))
+    assert cma.step_fused(fit) is None  # no compiled iteration
+
+    class Smelly(fofly.algorithms.get("foa")):  # a plugin that changes the smell
+        def _smell(self, X, Y):
+            return super()._smell(X, Y) * 0.5
+
+    own = Smelly(problem, pop_size=6, max_iter=3)
+    X = own.ask()
+    own.tell(X, problem.evaluate(X))
+    assert own.step_fused(fit) is None  # keeps ask/tell
 
 
 def test_the_fused_path_counts_as_the_tells_would():
@@ -84,6 +149,21 @@ def test_the_fused_path_counts_as_the_tells_would():
     assert X.shape == (6, 3, problem.dim) and F.shape == (6, 3)
     assert algo.nit == 1 and algo.ntold == 7 and algo.nfev.tolist() == [12, 12, 12]
     assert np.array_equal(F, problem.evaluate(X))  # the kernel's bits are evaluate's
+
+
+def test_a_generation_counts_as_its_tells_would():
+    problem = fofly.make("Griewank", dim=4)
+    algo = fofly.algorithms.make("ae-lgms-foa", problem, pop_size=5, max_iter=3, seed=0, runs=3)
+    while not algo.initialized:
+        X = algo.ask()
+        algo.tell(X, problem.evaluate(X))
+    asks = algo.step_fused(problem.compiled_fitness())
+    assert [(X.shape, F.shape) for X, F in asks] == [((3, 5, 4), (3, 5)), ((3, 1, 4), (3, 1))]
+    assert algo.nit == 1 and algo.ntold == 5 and algo.nfev.tolist() == [13, 13, 13]
+    for X, F in asks:
+        assert np.array_equal(F, problem.evaluate(X))  # the kernel's bits are evaluate's
+    best = min(float(F.min()) for _, F in asks)
+    assert float(algo.best_f.min()) <= best
 
 
 def test_a_budget_in_evaluations_keeps_the_ask_tell_path(monkeypatch):
