@@ -131,21 +131,9 @@ class SwarmFOA(Algorithm):
         lo, up = self.lower, self.upper
         fc = _foa_compiled
         call(
-            fc.swarm_flies,
-            self._xa,
-            self._ya,
-            u,
-            widths,
-            ns,
-            signs,
-            rule,
-            lo,
-            up,
-            up - lo,
-            XI,
-            YI,
-            X,
-        )
+            fc.swarm_flies, self._xa, self._ya, u, widths, ns, signs, rule, lo, up, up - lo,
+            XI, YI, X,
+        )  # fmt: skip
         call(fitness.kernel, X.reshape(R * m, D), F.reshape(R * m), fitness.args)
         call(fc.swarm_vision, self._fstar, F, XI, YI, self._xa, self._ya)
         self._gen += 1

@@ -150,17 +150,8 @@ class IncumbentSwarm(Algorithm):
         u = self.random(2 * k * D if rule else k * D)  # what _flies() draws
         X, F = np.empty((R, k, D)), np.empty((R, k))
         lo, up = self.lower, self.upper
-        call(
-            _foa_compiled.flies,
-            self._xa,
-            u,
-            float(self._omega(self._gen)),
-            rule,
-            lo,
-            up,
-            up - lo,
-            X,
-        )
+        omega = float(self._omega(self._gen))
+        call(_foa_compiled.flies, self._xa, u, omega, rule, lo, up, up - lo, X)
         call(fitness.kernel, X.reshape(R * k, D), F.reshape(R * k), fitness.args)
         call(_foa_compiled.vision, self._fstar, F, X, self._xa)
         self._end_generation()
