@@ -58,6 +58,7 @@ from typing import Any, ClassVar, cast
 
 import numpy as np
 
+from .._jit import call
 from ..errors import check_choice
 from ._bounds import check_bound, clip, rule21
 from .base import Algorithm, CheckpointError, StateField
@@ -272,14 +273,13 @@ class HMFOA(Algorithm):
             return None
         if self._t == 0 or self._i != 0 or self._u is not None:
             return None  # not at the start of an iteration
-        self._start_iteration()
         m, R, D = self.pop_size, self.runs, self.dim
+        u = self.random(m, self._uniforms_per_fly())  # what _start_iteration() draws
         X, F = np.empty((m, R, D)), np.empty((m, R))
-        rand6 = np.zeros((1, 1, 1)) if self._rand6 is None else np.ascontiguousarray(self._rand6)
-        run(
-            self._pb, self._pbf, self._g, self._fg, self._tab, self._pos, self._pos_eq,
-            self._A, self._C, self._W, rand6, np.array(self._any_restart, dtype=np.bool_),
-            self.lower, self.upper, self._width, self._rule21,
+        w = self.omega(self._t, self.max_iter)
+        call(
+            run, self._pb, self._pbf, self._g, self._fg, self._tab, u, w, self._n3 == D,
+            self._n5 == D, self.lower, self.upper, self._width, self._rule21,
             fitness.kernel, fitness.args, np.empty((R, D)), np.empty(R), X, F,
         )  # fmt: skip
         self._t += 1  # Step 5: the iteration is complete
