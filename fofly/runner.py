@@ -343,9 +343,10 @@ def _teller(algo: Algorithm) -> Callable[[Any, Any], None]:
     return algo.tell
 
 
-#: the least evaluations left in a run for ``minimize`` to take the fused path: numba
-#: compiles an algorithm's iteration for each problem kernel once per process (seconds),
-#: which only a long run repays; the numbers are the same either way
+#: the least evaluations left in a run for ``minimize`` to take the fused path: an
+#: iteration that calls the problem's kernel from compiled code (HMFOA's) is compiled for
+#: each problem kernel once per process (about a second), which only a long run repays;
+#: the numbers are the same either way
 FUSED_MIN_EVALS = 500_000
 
 
