@@ -105,11 +105,14 @@ def main() -> None:
             _run(a, p, True, 2, 2)
     ratio: dict[tuple[str, str, str], list[float]] = {}
     spent: dict[tuple[str, str, str], list[float]] = {}
+    paths: set[tuple[str, str]] = set()
     for _ in range(rounds):
         for a in ALGORITHMS:
             for p in problems:
                 lim = _limit(p, points[a, p])
                 offered = _make(p).compiled_fitness() is not None
+                if offered:
+                    paths.add((p, "fused"))
                 for path in ("fused", "ask/tell") if offered else ("ask/tell",):
                     t, n = _run(a, p, path == "fused", iters, runs)
                     ratio.setdefault((a, p, path), []).append(t / n / lim)
@@ -124,17 +127,19 @@ def main() -> None:
             f = med.get((a, p, "fused"))
             cells.append(f"{'—' if f is None else f'{f:.2f}':>7} | {med[a, p, 'ask/tell']:6.2f}")
         print(f"{p:<12}" + "".join(f"{c:>17}" for c in cells))
-    print("\nthe 8 functions together (sum of median times / sum of the limits'):")
-    for a in ALGORITHMS:
-        lim = sum(statistics.median(spent[a, p, "limit"]) for p in FUNCTIONS if p in problems)
-        for path in ("fused", "ask/tell"):
-            # a function without a kernel runs ask/tell on the fused path too
-            t = sum(
-                statistics.median(spent.get((a, p, path), spent[a, p, "ask/tell"]))
-                for p in FUNCTIONS
-                if p in problems
-            )
-            print(f"   {a:<12} {path:<9} {t / lim:6.2f}")
+    with_kernel = tuple(p for p in FUNCTIONS if p in problems and (p, "fused") in paths)
+    for title, group in (("the 8 functions", FUNCTIONS), ("those with a kernel", with_kernel)):
+        group = tuple(p for p in group if p in problems)
+        print(f"\n{title} together (sum of median times / sum of the limits'):")
+        for a in ALGORITHMS:
+            lim = sum(statistics.median(spent[a, p, "limit"]) for p in group)
+            for path in ("fused", "ask/tell"):
+                # a function without a kernel runs ask/tell on the fused path too
+                t = sum(
+                    statistics.median(spent.get((a, p, path), spent[a, p, "ask/tell"]))
+                    for p in group
+                )
+                print(f"   {a:<12} {path:<9} {t / lim:6.2f}")
 
 
 if __name__ == "__main__":
