@@ -12,25 +12,22 @@ kernel (Schwefel 2.22, Ackley) has no fused figure.
 
     python benchmarks/bench_fused.py [--rounds 3] [--iters 100] [--smoke]
 
-``--smoke``: 2 runs, 3 iterations, 1 round, two problems, to check that the script runs.
+``--smoke``: 2 runs, 3 iterations, 1 round, Sphere only, the FOA family only (HMFOA's
+kernel would compile), to check that the script runs.
 """
 
 from __future__ import annotations
 
-import os
+import argparse
+import platform
+import statistics
+import time
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
-    os.environ[_var] = "1"  # before numpy loads its BLAS
+import numpy as np
 
-import argparse  # noqa: E402
-import platform  # noqa: E402
-import statistics  # noqa: E402
-import time  # noqa: E402
-
-import numpy as np  # noqa: E402
-
-import fofly  # noqa: E402
-import fofly.runner as runner  # noqa: E402
+import fofly
+import fofly.runner as runner
+from fofly.bench.execute import limited_threads
 
 ALGORITHMS = ("foa", "lgms-foa", "ae-lgms-foa", "ifoa", "sfoa", "hmfoa")
 FUNCTIONS = (
@@ -88,6 +85,15 @@ def _limit(problem: str, X: np.ndarray) -> float:
 
 
 def main() -> None:
+    threshold = runner.FUSED_MIN_EVALS
+    try:
+        with limited_threads(1):  # BLAS / OpenMP / torch, as the bench's workers
+            _main()
+    finally:
+        runner.FUSED_MIN_EVALS = threshold
+
+
+def _main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--iters", type=int, default=100)
@@ -95,19 +101,21 @@ def main() -> None:
     args = ap.parse_args()
     runs, iters, rounds = RUNS, args.iters, args.rounds
     problems: tuple[str, ...] = (*FUNCTIONS, "YuMiIK")
+    algorithms = ALGORITHMS
     if args.smoke:
-        runs, iters, rounds, problems = 2, 3, 1, ("Sphere", "YuMiIK")
+        runs, iters, rounds, problems = 2, 3, 1, ("Sphere",)
+        algorithms = ALGORITHMS[:-1]  # not HMFOA: its kernel compiles in every process
     print(f"python {platform.python_version()}, numpy {np.__version__}, {platform.machine()}")
     print(f"{runs} runs x pop {POP} x {iters} iterations, D = {DIM} (IK: 7), {rounds} rounds")
-    points = {(a, p): _points(a, p, iters, runs) for a in ALGORITHMS for p in problems}
-    for a in ALGORITHMS:  # compile (or load) every kernel before timing
+    points = {(a, p): _points(a, p, iters, runs) for a in algorithms for p in problems}
+    for a in algorithms:  # compile (or load) every kernel before timing
         for p in problems:
             _run(a, p, True, 2, 2)
     ratio: dict[tuple[str, str, str], list[float]] = {}
     spent: dict[tuple[str, str, str], list[float]] = {}
     paths: set[tuple[str, str]] = set()
     for _ in range(rounds):
-        for a in ALGORITHMS:
+        for a in algorithms:
             for p in problems:
                 lim = _limit(p, points[a, p])
                 offered = _make(p).compiled_fitness() is not None
@@ -120,10 +128,10 @@ def main() -> None:
                 spent.setdefault((a, p, "limit"), []).append(lim * n)
     med = {k: statistics.median(v) for k, v in ratio.items()}
     print("\ntime per evaluation / the limit's (median of rounds); fused | ask/tell")
-    print(f"{'problem':<12}" + "".join(f"{a:>17}" for a in ALGORITHMS))
+    print(f"{'problem':<12}" + "".join(f"{a:>17}" for a in algorithms))
     for p in problems:
         cells = []
-        for a in ALGORITHMS:
+        for a in algorithms:
             f = med.get((a, p, "fused"))
             cells.append(f"{'—' if f is None else f'{f:.2f}':>7} | {med[a, p, 'ask/tell']:6.2f}")
         print(f"{p:<12}" + "".join(f"{c:>17}" for c in cells))
@@ -131,7 +139,7 @@ def main() -> None:
     for title, group in (("the 8 functions", FUNCTIONS), ("those with a kernel", with_kernel)):
         group = tuple(p for p in group if p in problems)
         print(f"\n{title} together (sum of median times / sum of the limits'):")
-        for a in ALGORITHMS:
+        for a in algorithms:
             lim = sum(statistics.median(spent[a, p, "limit"]) for p in group)
             for path in ("fused", "ask/tell"):
                 # a function without a kernel runs ask/tell on the fused path too

@@ -29,6 +29,10 @@ HEADLINES: dict[str, list[tuple[str, int]]] = {
         (r"^fofly hmfoa, \d+ batched runs: +([\d.]+) s", 1),
     ],
     "bench_bbob.py": [],  # all of its figures are cocoex's (PEERS)
+    "bench_fused.py": [  # Sphere's fused | ask/tell ratios for the five FOA-family algorithms
+        (r"^Sphere +(?:[\d.]+ \| +[\d.]+ +){4}[\d.]+ \| +[\d.]+$", 1),
+        (r"^   [a-z-]+ +(?:fused|ask/tell) +[\d.]+$", 20),
+    ],
     "bench_functions.py": [
         (r"^[A-Za-z0-9]+ +([\d,]+) +([\d,]+) +[\d.]+x  True$", 8),
         (r"^worst env/bare time ratio: ([\d.]+)x", 1),
