@@ -345,9 +345,11 @@ def _teller(algo: Algorithm) -> Callable[[Any, Any], None]:
 
 #: the least evaluations left in a run for ``minimize`` to take the fused path: an
 #: iteration that calls the problem's kernel from compiled code (HMFOA's) is compiled for
-#: each problem kernel once per process (about a second), which only a long run repays;
-#: the numbers are the same either way
-FUSED_MIN_EVALS = 500_000
+#: each problem kernel once per process (about 3 s for the first, a few tenths for each
+#: further kernel), which a run of this size repays (HMFOA on Rosenbrock, D = 30, one
+#: run of 1000 iterations: 60,000 evaluations, about 3 s of asks and tells; 3 runs: 3.6 s
+#: against 0.24 s fused once compiled); the numbers are the same either way
+FUSED_MIN_EVALS = 50_000
 
 
 def _fused_fitness(algo: Algorithm, problem: Any) -> Any:
