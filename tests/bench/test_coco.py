@@ -57,13 +57,16 @@ def test_coco_records_what_fofly_computes(run):
 
 @pytest.mark.slow
 def test_cocopp_post_processes_the_data(run, tmp_path):
-    # cocopp's quickest settings: few bootstrap samples, no SVG, no per-function ECDFs, no
-    # scatter plot of the two algorithms' run lengths (it reads the same data the ECDFs and
-    # tables read, for a tenth of the time)
+    # cocopp's quickest settings: few bootstrap samples, no SVG, no per-function ECDFs,
+    # figures as PNG (a PDF embeds its fonts: twice the time), no scatter plot of the two
+    # algorithms' run lengths (it reads the same data the ECDFs and tables read)
     fast = ["--in-a-hurry=1000", "--no-svg", "--no-rld-single-fcts"]
     folders = [str(run / "CMA-ES"), str(run / "FOA")]
     code = (
-        "import sys, cocopp\ncocopp.genericsettings.isScatter = False\ncocopp.main(sys.argv[1:])\n"
+        "import sys, cocopp\n"
+        "cocopp.genericsettings.isScatter = False\n"
+        "cocopp.genericsettings.figure_file_formats = ['png']\n"
+        "cocopp.main(sys.argv[1:])\n"
     )
     proc = subprocess.run(
         [sys.executable, "-c", code, *fast, "-o", str(tmp_path / "pp"), *folders],
@@ -77,7 +80,7 @@ def test_cocopp_post_processes_the_data(run, tmp_path):
     assert "ALL done" in proc.stdout
     (folder,) = (p.parent for p in (tmp_path / "pp").glob("*/index.html"))
     for dim in ("02D", "05D"):  # COCO's ECDF figure over all functions, per dimension
-        assert (folder / f"pprldmany_{dim}_noiselessall.pdf").stat().st_size > 0
+        assert (folder / f"pprldmany_{dim}_noiselessall.png").stat().st_size > 0
     assert "CMA-ES" in (folder / "ppfigs.html").read_text()
 
 
