@@ -204,14 +204,14 @@ def test_cli_in_process_local_processes_and_dask_agree(toy, tmp_path):
 
     args = ["bench", "-a", "toy", "toy:shrink=0.7", "-p", *SMALL, "--runs", "3"]
     args += ["--max-iter", "15", "-q"]
+    # in the workers' grids, the probe refuses to run a cell with more than one
+    # BLAS/OpenMP/torch thread (a cell run in this process keeps the process's threads)
+    probed = [*args[:4], "threadprobe", *args[4:]]
     paths = {k: tmp_path / f"{k}.jsonl" for k in ("inline", "process", "dask")}
-    assert main([*args, "-o", str(paths["inline"]), "--in-process"]) == 0
-    assert main([*args, "-o", str(paths["process"]), "--workers", "2"]) == 0
-    # the probe refuses to run a cell with more than one BLAS/OpenMP/torch thread
     fofly.algorithms.register("threadprobe", ThreadProbe, replace=True)
     try:
-        probe = bench.build_grid(["threadprobe"], SMALL, runs=1, max_iter=3)
-        bench.run_grid(probe, tmp_path / "probe-process.jsonl", workers=2, quiet=True)
+        assert main([*args, "-o", str(paths["inline"]), "--in-process"]) == 0
+        assert main([*probed, "-o", str(paths["process"]), "--workers", "2"]) == 0
         # workers as a `dask worker` started by hand: no one-thread environment from the nanny
         no_env = {"distributed.nanny.pre-spawn-environ": {}}
         with (
@@ -221,14 +221,16 @@ def test_cli_in_process_local_processes_and_dask_agree(toy, tmp_path):
             ) as cluster,
         ):
             address = cluster.scheduler_address
-            assert main([*args, "-o", str(paths["dask"]), "--scheduler", address]) == 0
-            bench.run_grid(probe, tmp_path / "probe-dask.jsonl", executor="dask", scheduler=address)
+            assert main([*probed, "-o", str(paths["dask"]), "--scheduler", address]) == 0
     finally:
         fofly.algorithms.unregister("threadprobe")
-    for where in ("process", "dask"):
-        assert len(bench.read_results(tmp_path / f"probe-{where}.jsonl")) == 2
     results = {k: bench.read_results(p) for k, p in paths.items()}
     assert len(results["inline"]) == 12
+    for where in ("process", "dask"):
+        assert len(results[where]) == 18, where
+        probes = [r for r in results[where] if r.algorithm == "threadprobe"]
+        assert len(probes) == 6, where
+        results[where] = [r for r in results[where] if r.algorithm != "threadprobe"]
     assert _numbers(results["inline"]) == _numbers(results["process"]) == _numbers(results["dask"])
 
 
