@@ -24,6 +24,11 @@ HEADLINES: dict[str, list[tuple[str, int]]] = {
         (r"^fofly hmfoa, \d+ batched runs: +([\d.]+) s", 1),
     ],
     "bench_bbob.py": [],  # all of its figures are cocoex's (PEERS)
+    "bench_cma_es.py": [
+        (r"^fofly cma-es: ([\d.]+) us per evaluation$", 1),
+        (r"^pycma direct: ([\d.]+) us per evaluation$", 1),
+        (r"^ratio fofly/pycma: [\d.]+x", 1),
+    ],
     "bench_fused.py": [  # Sphere's fused | ask/tell ratios for the five FOA-family algorithms
         (r"^Sphere +(?:[\d.]+ \| +[\d.]+ +){4}[\d.]+ \| +[\d.]+$", 1),
         (r"^   [a-z-]+ +(?:fused|ask/tell) +[\d.]+$", 20),
