@@ -195,14 +195,20 @@ def _big_file(path, records=83_455):
         c = np.repeat(levels, np.diff(np.r_[0, steps, 1001]))
         pool.append((float(c[-1]), encode_curve(c), rng.uniform(-5, 5, 50).tolist()))
     algos = ("foa", "hmfoa", "ifoa")
+    base = _rec("foa", 0, 1.0, curve=np.zeros(1001), nit=1000, max_iter=1000).to_json()
+    base["problem"]["kwargs"]["dim"] = 50
+    lines: dict[tuple[int, int], tuple[str, str]] = {}  # each line's text around its seed
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(_header().decode())
-        base = _rec("foa", 0, 1.0, curve=np.zeros(1001), nit=1000, max_iter=1000).to_json()
-        base["problem"]["kwargs"]["dim"] = 50
         for i in range(records):
-            f, c, x = pool[i % len(pool)]
-            base.update(algorithm=algos[i % 3], seed=i // 3, best_f=f, curve=c, best_x=x)
-            fh.write(json.dumps(base) + "\n")
+            key = (i % len(pool), i % 3)
+            if key not in lines:
+                f, c, x = pool[key[0]]
+                base.update(algorithm=algos[key[1]], seed=123456789, best_f=f, curve=c, best_x=x)
+                head, tail = json.dumps(base).split('"seed": 123456789')
+                lines[key] = (head + '"seed": ', tail + "\n")
+            head, tail = lines[key]
+            fh.write(head + str(i // 3) + tail)
 
 
 @pytest.mark.slow
