@@ -32,6 +32,7 @@ import contextlib
 import logging
 import os
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -231,30 +232,66 @@ def _check_main_module(pool: bool) -> None:
         )
 
 
+class _Limits:
+    """The thread limits of the blocks running now in this process (a Dask worker runs
+    several cells at once, in its threads): applied by the first, restored by the last."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.running = 0
+        self.threads = 0
+        self.stack = contextlib.ExitStack()
+        self.torch_before: int | None = None
+
+
+_LIMITS = _Limits()
+
+
+def _apply_limits(threads: int) -> None:
+    """Under ``_LIMITS.lock``: limit every thread pool loaded now (again, where a library
+    was loaded since) and torch's intra-op threads, restored when the stack closes."""
+    from threadpoolctl import threadpool_info, threadpool_limits
+
+    if _LIMITS.running == 0 or any(p["num_threads"] != threads for p in threadpool_info()):
+        _LIMITS.stack.enter_context(threadpool_limits(limits=threads))
+    torch = sys.modules.get("torch")
+    if torch is not None and _LIMITS.torch_before is None:
+        _LIMITS.torch_before = before = torch.get_num_threads()
+        _LIMITS.stack.callback(lambda: torch.set_num_threads(before))
+    if torch is not None:
+        torch.set_num_threads(threads)
+
+
 @contextlib.contextmanager
 def limited_threads(threads: int | None) -> Iterator[None]:
     """At most ``threads`` BLAS/OpenMP threads (threadpoolctl) and torch intra-op threads
     while the block runs, restored after (``None``: no limit).  threadpoolctl limits the
     libraries loaded when it starts: scipy's BLAS is loaded first here, and a cell makes its
-    problem (which may load torch) before entering."""
+    problem (which may load torch) before entering.  Blocks that run at once in one process
+    (the cells of a Dask worker's threads) share the first one's limit, which holds until
+    the last one ends, which restores them (from its thread: OpenMP keeps some settings per
+    thread); a process-wide limit restored by one cell would lift it under another still
+    running."""
     if threads is None:
         yield
         return
     import importlib
 
-    from threadpoolctl import threadpool_limits
-
     importlib.import_module("scipy.linalg")  # scipy's own BLAS, loaded later by algorithms
-    torch = sys.modules.get("torch")
-    before = torch.get_num_threads() if torch is not None else None
-    with threadpool_limits(limits=threads):
-        if torch is not None:
-            torch.set_num_threads(threads)
-        try:
-            yield
-        finally:
-            if torch is not None:
-                torch.set_num_threads(before)
+    with _LIMITS.lock:
+        if _LIMITS.running == 0:
+            _LIMITS.threads = threads
+        _apply_limits(_LIMITS.threads)
+        _LIMITS.running += 1
+    try:
+        yield
+    finally:
+        with _LIMITS.lock:
+            _LIMITS.running -= 1
+            if _LIMITS.running == 0:
+                _LIMITS.torch_before = None
+                _LIMITS.stack.close()  # every limit restored, the last applied first
+                _LIMITS.stack = contextlib.ExitStack()
 
 
 def run_cell(

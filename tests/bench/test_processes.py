@@ -166,3 +166,39 @@ def test_thread_limits_hold_inside_a_cell_only():
     assert pools() == before  # the calling process keeps its settings
     with limited_threads(None):
         assert pools() == before
+
+
+def test_cells_running_at_once_keep_the_limit_until_the_last_ends():
+    """Two cells in the threads of one process (a Dask worker with 2 threads): the first to
+    end does not lift the limit under the other (it did: a probe saw 2 BLAS threads).  (The
+    last to end restores the settings from its thread; OpenMP keeps some per thread.)"""
+    import threading
+
+    import scipy.linalg  # noqa: F401
+    import torch
+    from threadpoolctl import threadpool_info
+
+    from fofly.bench.execute import limited_threads
+
+    def pools():
+        return [p["num_threads"] for p in threadpool_info()], torch.get_num_threads()
+
+    before = pools()
+    if max(before[0]) == 1 and before[1] == 1:
+        pytest.skip("this machine runs one thread anyway: nothing to lift")
+    entered, first_ended, seen = threading.Event(), threading.Event(), []
+
+    def second():
+        with limited_threads(1):
+            entered.set()
+            first_ended.wait(30)
+            seen.append(pools())
+
+    with limited_threads(1):
+        t = threading.Thread(target=second)
+        t.start()
+        assert entered.wait(30)
+    first_ended.set()  # the first cell has ended; the second still runs
+    t.join(30)
+    ((blas, intra),) = seen
+    assert set(blas) == {1} and intra == 1
