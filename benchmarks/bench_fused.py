@@ -28,18 +28,10 @@ import numpy as np
 import fofly
 import fofly.runner as runner
 from fofly.bench.execute import limited_threads
+from fofly.envs.builtin import TABLE2_NAMES
 
 ALGORITHMS = ("foa", "lgms-foa", "ae-lgms-foa", "ifoa", "sfoa", "hmfoa")
-FUNCTIONS = (
-    "Sphere",
-    "Rosenbrock",
-    "Schwefel12",
-    "Schwefel222",
-    "Griewank",
-    "Rastrigin",
-    "Ackley",
-    "Schaffer",
-)
+FUNCTIONS = TABLE2_NAMES  # the paper's 8 functions
 RUNS, POP, DIM, BATCH, SAMPLE_EVERY = 50, 60, 30, 50_000, 5
 
 

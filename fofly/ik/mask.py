@@ -194,13 +194,7 @@ def tolerated_errors(
     under per-axis tolerances (module doc): the lengths of the target-frame components'
     parts beyond their bounds."""
     dp = T[..., :, 3] - M[..., :, 3]
-    R = np.einsum("...ij,...kj->...ik", T[..., :3], M[..., :3])  # R* R^T
-    w = 0.5 * np.stack(
-        [R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1
-    )
-    cos = 0.5 * (R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1.0)
-    sn = np.linalg.norm(w, axis=-1)
-    ang = np.arctan2(sn, cos)
+    w, sn, ang = _rotation(M, T)
     f = np.where(sn > 1e-300, ang / np.maximum(sn, 1e-300), 1.0)
     v = w * f[..., None]
     p2 = np.zeros(dp.shape[:-1])
@@ -218,6 +212,19 @@ def tolerated_errors(
     return np.sqrt(p2), np.sqrt(r2)
 
 
+def _rotation(M: np.ndarray, T: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The rotation from ``M`` to ``T`` (``(..., 3, 4)`` top rows): ``w`` (the skew part of
+    R* R^T), the angle's sine (``|w|``) and the angle."""
+    R = np.einsum("...ij,...kj->...ik", T[..., :3], M[..., :3])  # R* R^T
+    w = 0.5 * np.stack(
+        [R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1
+    )
+    cos = 0.5 * (R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1.0)
+    sn = np.linalg.norm(w, axis=-1)
+    ang = np.arctan2(sn, cos)
+    return w, sn, ang
+
+
 def masked_errors(M: np.ndarray, T: np.ndarray, mask: Mask) -> tuple[np.ndarray, np.ndarray]:
     """(position, orientation) errors of poses ``M`` against ``T`` (both ``(..., 3, 4)`` top
     rows) as the mask counts them (module doc)."""
@@ -230,13 +237,7 @@ def masked_errors(M: np.ndarray, T: np.ndarray, mask: Mask) -> tuple[np.ndarray,
         a, b = M[..., :, mask.axis], T[..., :, mask.axis]
         sn = np.linalg.norm(np.cross(a, b), axis=-1)
         return pos, np.arctan2(sn, (a * b).sum(-1))
-    R = np.einsum("...ij,...kj->...ik", T[..., :3], M[..., :3])  # R* R^T
-    w = 0.5 * np.stack(
-        [R[..., 2, 1] - R[..., 1, 2], R[..., 0, 2] - R[..., 2, 0], R[..., 1, 0] - R[..., 0, 1]], -1
-    )
-    cos = 0.5 * (R[..., 0, 0] + R[..., 1, 1] + R[..., 2, 2] - 1.0)
-    sn = np.linalg.norm(w, axis=-1)
-    ang = np.arctan2(sn, cos)
+    w, sn, ang = _rotation(M, T)
     if c[3:].all():
         return pos, ang
     f = np.where(sn > 1e-300, ang / np.maximum(sn, 1e-300), 1.0)
