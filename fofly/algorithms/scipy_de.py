@@ -100,14 +100,7 @@ def _solver_class() -> type:
         generation = 0  # generations started
 
         def __next__(self) -> Any:
-            self.channel.snapshot = (
-                self.generation,
-                self.random_number_generator.bit_generator.state,
-                self.population.copy(),
-                self.population_energies.copy(),
-                self._random_population_index.copy(),
-                int(self._nfev),
-            )
+            self.channel.snapshot = _snapshot(self)
             self.generation += 1
             return super().__next__()
 
@@ -251,6 +244,19 @@ class _Stepper:
         self._advance(response)
 
 
+def _snapshot(solver: Any) -> tuple[Any, ...]:
+    """The restart point of a generation about to start: (generation, generator state,
+    population, energies, random population index, evaluations), copied."""
+    return (
+        solver.generation,
+        solver.random_number_generator.bit_generator.state,
+        solver.population.copy(),
+        solver.population_energies.copy(),
+        solver._random_population_index.copy(),
+        int(solver._nfev),
+    )
+
+
 def _no_objective(x: np.ndarray) -> np.ndarray:  # pragma: no cover - never called
     raise RuntimeError("scipy-de: the stepped solver's objective is answered by _drive")
 
@@ -275,14 +281,7 @@ def _drive(solver: Any, nit0: int) -> Any:
         solver._promote_lowest_energy()
     nit = 0
     for nit in range(1, solver.maxiter + 1):  # noqa: B007 - nit is read after the loop
-        ch.snapshot = (  # as _Solver.__next__ records it
-            solver.generation,
-            solver.random_number_generator.bit_generator.state,
-            solver.population.copy(),
-            solver.population_energies.copy(),
-            solver._random_population_index.copy(),
-            int(solver._nfev),
-        )
+        ch.snapshot = _snapshot(solver)  # as _Solver.__next__ records it
         solver.generation += 1
         # -- DifferentialEvolutionSolver.__next__, updating="deferred" --
         if solver.dither is not None:
