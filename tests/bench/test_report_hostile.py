@@ -82,6 +82,19 @@ def _peak(out) -> int:
     return int(re.findall(r"^peak (\d+)$", out.stdout, re.M)[-1])
 
 
+def _report_in_bounded_memory(path, out_dir, *flags: str, mem: int, timeout: float) -> None:
+    """``fofly report path -o out_dir *flags`` in a child under an address-space limit of
+    ``mem`` bytes: it succeeds, at a peak of less than 1 GiB."""
+    code = (
+        "from fofly.cli import main\n"
+        "rc = main(['report', sys.argv[1], '-o', sys.argv[2], *sys.argv[3:]])\n"
+        "assert rc == 0, rc\n"
+    )
+    out = _child(code, path, out_dir, *flags, mem=mem, timeout=timeout)
+    assert out.returncode == 0, out.stderr[-3000:]
+    assert _peak(out) < 1024, out.stdout
+
+
 # --------------------------------------------------------------------------- injection
 
 
@@ -151,14 +164,7 @@ def test_curves_that_inflate_report_in_bounded_memory(tmp_path):
                 d.update(nit=n, curve=curve, nfev=5 * (n + 1))
                 fh.write(json.dumps(d) + "\n")
     assert path.stat().st_size < 2.5e6
-    code = (
-        "from fofly.cli import main\n"
-        "rc = main(['report', sys.argv[1], '-o', sys.argv[2]])\n"
-        "assert rc == 0, rc\n"
-    )
-    out = _child(code, path, tmp_path / "rep", mem=2 * 2**30, timeout=180)
-    assert out.returncode == 0, out.stderr[-3000:]
-    assert _peak(out) < 1024, out.stdout
+    _report_in_bounded_memory(path, tmp_path / "rep", mem=2 * 2**30, timeout=180)
     md = (tmp_path / "rep" / "report.md").read_text(encoding="utf-8")
     assert "12 runs" in md and "at most 1001 iterations" in md
 
@@ -216,14 +222,7 @@ def test_a_100_mib_results_file_reports_in_under_1_gib(tmp_path):
     path = tmp_path / "big.jsonl"
     _big_file(path)
     assert path.stat().st_size >= 100 * 2**20  # before the fix: a peak of 2.0 GiB
-    code = (
-        "from fofly.cli import main\n"
-        "rc = main(['report', sys.argv[1], '-o', sys.argv[2], '--bands'])\n"
-        "assert rc == 0, rc\n"
-    )
-    out = _child(code, path, tmp_path / "rep", mem=3 * 2**30, timeout=300)
-    assert out.returncode == 0, out.stderr[-3000:]
-    assert _peak(out) < 1024, out.stdout
+    _report_in_bounded_memory(path, tmp_path / "rep", "--bands", mem=3 * 2**30, timeout=300)
     md = (tmp_path / "rep" / "report.md").read_text(encoding="utf-8")
     assert "83455 runs" in md and "at most 100 runs" in md
 
