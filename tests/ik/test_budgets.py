@@ -5,7 +5,6 @@ robot name built once."""
 
 from __future__ import annotations
 
-import functools
 import os
 import signal
 import subprocess
@@ -28,11 +27,6 @@ from fofly.ik.solver import reach_bound
 TOL = dict(pos_tol=1e-2, rot_tol=1e-5)  # yumi-left is in mm
 TIGHT = dict(pos_tol=1e-300, rot_tol=1e-300)  # a reachable pose asked to 1e-300: all fail
 ROOT = Path(__file__).resolve().parents[2]
-
-
-@pytest.fixture(scope="module", params=["numba", "array"])
-def solve(request):
-    return functools.partial(fofly.ik.solve, engine=request.param)
 
 
 @pytest.fixture(scope="module")

@@ -4,7 +4,6 @@ the bounded joints within their limits, distinctness on the circle."""
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -18,11 +17,6 @@ from fofly.ik.lm import wrap_turn
 from fofly.ik.selection import CONVERGED, select
 
 TOL = dict(pos_tol=1e-6, rot_tol=1e-6)
-
-
-@pytest.fixture(scope="module", params=["numba", "array"])
-def solve(request):
-    return functools.partial(fofly.ik.solve, engine=request.param)
 
 
 @pytest.fixture(scope="module", params=["ur-like", "slider"])

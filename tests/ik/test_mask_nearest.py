@@ -3,7 +3,6 @@ tracking without branch flips) and solutions modulo 2 pi, on both engines (issue
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
@@ -16,11 +15,6 @@ from fofly.errors import ArgumentTypeError, ArgumentValueError
 from fofly.ik.mask import parse_mask
 
 TOL = dict(pos_tol=1e-6, rot_tol=1e-6)
-
-
-@pytest.fixture(scope="module", params=["numba", "array"])
-def solve(request):
-    return functools.partial(fofly.ik.solve, engine=request.param)
 
 
 @pytest.fixture(scope="module")

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import time
 
 import numpy as np
@@ -16,12 +15,6 @@ from fofly.errors import ArgumentTypeError, ArgumentValueError, UnknownNameError
 from fofly.paper import IK_TARGET
 
 TOL = dict(pos_tol=1e-2, rot_tol=1e-5)  # yumi-left is in mm: 1e-2 mm = 1e-5 m
-
-
-@pytest.fixture(scope="module", params=["numba", "array"])
-def solve(request):
-    """fofly.ik.solve on one engine: every behaviour below holds on both."""
-    return functools.partial(fofly.ik.solve, engine=request.param)
 
 
 @pytest.fixture(scope="module")
