@@ -115,14 +115,16 @@ def _rtb_robot(arm):
     return r.ets(end=arm.end_link), scale
 
 
-def run_rtb(arm, T, tight):
+def run_rtb(arm, T, tight, mask=None):
+    """(joints, seconds) of rtb's ``ik_LM`` target by target (``mask``: its 6 weights)."""
     ets, scale = _rtb_robot(arm)
     Tm = T.copy()
     Tm[:, :3, 3] *= scale
+    options = {} if mask is None else {"mask": mask}
     out = np.full((len(T), arm.dof), np.nan)
     t = time.perf_counter()
     for k in range(len(T)):
-        s = ets.ik_LM(Tm[k], tol=1e-14, ilimit=30, slimit=100, joint_limits=True)
+        s = ets.ik_LM(Tm[k], tol=1e-14, ilimit=30, slimit=100, joint_limits=True, **options)
         out[k] = s[0]
     return out, time.perf_counter() - t
 
@@ -158,16 +160,7 @@ def run_position_only(arm, T, tol, have_rtb):
     if not have_rtb:
         print("  rtb position-only skipped: roboticstoolbox-python is not installed")
         return
-    ets, scale = _rtb_robot(arm)
-    Tm = T.copy()
-    Tm[:, :3, 3] *= scale
-    q = np.full((len(T), arm.dof), np.nan)
-    t = time.perf_counter()
-    for k in range(len(T)):
-        s = ets.ik_LM(Tm[k], tol=1e-14, ilimit=30, slimit=100, joint_limits=True,
-                      mask=[1, 1, 1, 0, 0, 0])  # fmt: skip
-        q[k] = s[0]
-    dt = time.perf_counter() - t
+    q, dt = run_rtb(arm, T, None, mask=[1, 1, 1, 0, 0, 0])
     ok, viol = _position_score(arm, q, T, tol)
     label = f"rtb ik_LM mask[{len(T)}]"
     print(f"{'position':<8} {label:<22} {ok:>8.2%} {viol:>5d} {len(T) / dt:>10.0f}")
