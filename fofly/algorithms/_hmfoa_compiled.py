@@ -97,7 +97,9 @@ _cache: list[Any] = []
 
 
 def kernel() -> Any:
-    """The compiled iteration (built on first use), or ``None`` without numba."""
+    """The compiled iteration (built on first use, in memory: it takes the problem's compiled
+    fitness as an argument, so numba's cache could never find it again), or ``None``
+    without numba."""
     if not _cache:
-        _cache.append(njit_or_none(_iteration, nogil=True))
+        _cache.append(njit_or_none(_iteration, nogil=True, cache=False))
     return _cache[0]

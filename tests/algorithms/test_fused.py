@@ -4,6 +4,8 @@ shifted forms) gives the ask/tell path's bits; the contract's refusals."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -173,3 +175,54 @@ def test_a_budget_in_evaluations_keeps_the_ask_tell_path(monkeypatch):
     assert (a.nfev <= 50).all() and np.array_equal(a.nfev, b.nfev)
     assert np.array_equal(a.x, b.x) and np.array_equal(a.history, b.history)
     assert pa.nfev == pb.nfev
+
+
+class _OwnKernel(fofly.envs.Problem):
+    """A plugin's problem that compiles its kernel per instance (a closure over its scale)."""
+
+    def __init__(self, scale: float = 2.0) -> None:
+        super().__init__(lower=-np.ones(3), upper=np.ones(3), optimum=0.0)
+        self.scale = scale
+
+    def fitness(self, X):
+        return self.scale * np.sum(X * X, axis=-1)
+
+    def compiled_fitness(self):
+        from numba import njit
+
+        scale = self.scale
+
+        @njit
+        def kernel(X, out, args):
+            for i in range(X.shape[0]):
+                s = 0.0
+                for j in range(X.shape[1]):
+                    s += X[i, j] * X[i, j]
+                out[i] = scale * s
+
+        return CompiledFitness(kernel, ())
+
+
+@pytest.mark.slow
+def test_fused_hmfoa_on_kernels_that_come_and_go(monkeypatch):
+    """A kernel that takes the problem's kernel is not cached by numba: its cache key holds
+    that kernel, so entries piled up on disk (one per process and kernel), and saving its
+    index once a problem's kernel was gone failed a test run ("ReferenceError: underlying
+    object has vanished")."""
+    import gc
+
+    from fofly.algorithms import _hmfoa_compiled
+
+    monkeypatch.setattr(runner, "FUSED_MIN_EVALS", 0)
+    kw = dict(pop_size=6, max_iter=3, seed=0)
+    best = []
+    for scale in (2.0, 4.0):  # powers of two: scaling back is exact
+        problem = _OwnKernel(scale)
+        res = fofly.minimize(problem, "hmfoa", **kw)
+        assert res.nfev == problem.nfev > 0
+        best.append(float(res.fun) / scale)
+        del problem, res
+        gc.collect()
+    assert best[0] == best[1]  # the same search, scaled
+    folder = Path(_hmfoa_compiled.__file__).parent / "__pycache__"
+    assert not list(folder.glob("_hmfoa_compiled.*.nb[ic]"))  # nothing written to disk
