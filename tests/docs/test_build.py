@@ -1,4 +1,7 @@
-"""The documentation site builds with Sphinx, warnings as errors (docs/conf.py)."""
+"""The documentation site builds with Sphinx, warnings as errors (docs/conf.py).
+
+A step of its own in ``.ci/run`` (``python -m pytest -m docs``), beside lint and the type
+check, and not part of the default run (``-m 'not docs'`` in pyproject.toml)."""
 
 from __future__ import annotations
 
@@ -9,7 +12,7 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]  # needs fofly[docs]: sphinx, myst-parser, ...
 
 
-@pytest.mark.slow
+@pytest.mark.docs
 @pytest.mark.filterwarnings("ignore:.*Check CHANGES for Sphinx API modifications")
 def test_the_site_builds_without_a_warning(tmp_path, capsys):
     # in this process (fofly and its dependencies are imported already): sphinx-build's own
