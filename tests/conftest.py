@@ -87,3 +87,19 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
         key = item.nodeid.split("::")[0]
         slow[key] = slow.get(key, 0) + (item.get_closest_marker("slow") is not None)
     items.sort(key=lambda item: -slow[item.nodeid.split("::")[0]])
+
+
+@pytest.fixture(autouse=True)
+def _signals_left_as_found():
+    """No test (and no library code it runs) leaves a signal's handler changed: a SIGINT
+    left ignored here is inherited by every child the worker starts next, which then cannot
+    be interrupted."""
+    import signal
+
+    names = ("SIGINT", "SIGTERM")
+    before = {n: signal.getsignal(getattr(signal, n)) for n in names}
+    yield
+    changed = [n for n in names if signal.getsignal(getattr(signal, n)) != before[n]]
+    for n in changed:
+        signal.signal(getattr(signal, n), before[n])
+    assert not changed, f"the test left the handler of {', '.join(changed)} changed"

@@ -6,10 +6,12 @@ robot name built once."""
 from __future__ import annotations
 
 import os
+import queue
 import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 from pathlib import Path
 
@@ -211,7 +213,7 @@ def test_100000_targets_with_a_time_limit_run_in_bounded_time_and_memory():
 @pytest.mark.slow
 def test_ctrl_c_stops_a_long_solve_within_a_second_in_both_engines():
     code = """
-    import os, time, numpy as np, fofly.ik, fofly.robots as robots
+    import os, signal, time, numpy as np, fofly.ik, fofly.robots as robots
     arm = robots.make("yumi-left")
     T = np.stack([arm.pose(np.full(7, 0.2))] * 2000)
     for engine in ("numba", "array"):
@@ -221,21 +223,32 @@ def test_ctrl_c_stops_a_long_solve_within_a_second_in_both_engines():
             fofly.ik.solve(
                 arm, T, engine=engine, restarts=100_000, pos_tol=1e-300, rot_tol=1e-300
             )
-            print("finished", flush=True)
+            print("finished; SIGINT handler:", signal.getsignal(signal.SIGINT), flush=True)
         except KeyboardInterrupt:
             print("interrupted", time.time(), flush=True)
     os._exit(3)
     """
     proc = _child(code)
+    lines: queue.Queue[str] = queue.Queue()  # the child's lines, read without blocking the test
+    threading.Thread(target=lambda: [lines.put(x) for x in proc.stdout], daemon=True).start()
+
+    def line() -> str:
+        try:
+            return lines.get(timeout=120)
+        except queue.Empty:
+            proc.kill()
+            pytest.fail(f"no line from the child in 120 s; stderr: {proc.stderr.read()[-2000:]}")
+
     try:
         for engine in ("numba", "array"):
-            assert proc.stdout.readline().strip() == "go"
+            assert line().strip() == "go"
             time.sleep(0.5)  # well inside the solve (it would take minutes)
             sent = time.time()
             proc.send_signal(signal.SIGINT)
-            word, when = proc.stdout.readline().split()
-            assert word == "interrupted" and float(when) - sent < 1.0, (engine, float(when) - sent)
-        proc.communicate(timeout=60)
+            got = line().split()
+            assert got[0] == "interrupted", (engine, got)
+            assert float(got[1]) - sent < 1.0, (engine, float(got[1]) - sent)
+        proc.wait(timeout=60)
     finally:
         proc.kill()
     assert proc.returncode == 3
