@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import math
 
-import cma
-import nevergrad  # imported first: its import is not the adapters' doing
 import numpy as np
 import pytest
 
@@ -21,6 +19,8 @@ def _sphere(X):
 
 
 def test_cma_es_equals_a_plain_pycma_loop_with_the_same_seed():
+    import cma  # here, not at collection (1.3 s in every worker)
+
     lower, upper = np.full(4, -5.0), np.full(4, 5.0)
     algo = fofly.algorithms.make(
         "cma-es",
@@ -78,6 +78,8 @@ def test_padding_is_not_counted_when_runs_restart_apart():
 
 
 def test_the_global_numpy_generator_is_never_touched():
+    import nevergrad  # imported first: its import is not the adapters' doing
+
     assert nevergrad.optimizers.registry
     before = np.random.get_state()[1].copy()  # noqa: NPY002 (checking the legacy global)
     for name, hyper in (("cma-es", {"restarts": 1}), ("nevergrad", {"optimizer": "DE"})):
