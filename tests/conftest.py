@@ -90,16 +90,25 @@ def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
 
 
 @pytest.fixture(autouse=True)
-def _signals_left_as_found():
-    """No test (and no library code it runs) leaves a signal's handler changed: a SIGINT
-    left ignored here is inherited by every child the worker starts next, which then cannot
-    be interrupted."""
+def _process_state_left_as_found():
+    """No test (and no library code it runs) leaves a signal's handler changed, or fofly's
+    compiled kernels without numba's cache: a SIGINT left ignored here is inherited by every
+    child the worker starts next, which then cannot be interrupted, and an uncached kernel
+    compiles again (14 s for the IK engine) in every later test of the worker."""
     import signal
+
+    from fofly import _jit
 
     names = ("SIGINT", "SIGTERM")
     before = {n: signal.getsignal(getattr(signal, n)) for n in names}
+    caches = [k._cache for k in _jit._KERNELS]
     yield
     changed = [n for n in names if signal.getsignal(getattr(signal, n)) != before[n]]
     for n in changed:
         signal.signal(getattr(signal, n), before[n])
     assert not changed, f"the test left the handler of {', '.join(changed)} changed"
+    kept = list(zip(_jit._KERNELS[: len(caches)], caches, strict=True))  # the kernels then
+    lost = [k for k, c in kept if k._cache is not c]
+    for k, c in kept:
+        k._cache = c
+    assert not lost, f"the test turned numba's cache off for {len(lost)} kernel(s)"

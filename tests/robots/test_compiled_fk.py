@@ -125,6 +125,8 @@ def test_uncached_kernels_still_give_the_same_bits(monkeypatch):
     q = _joints(arm, 7, seed=5)
     before = arm.fk(q)
     monkeypatch.setattr(jt, "_warned", [False])
+    for kernel in jt._KERNELS:  # given back after the test: the other tests keep the cache
+        monkeypatch.setattr(kernel, "_cache", kernel._cache)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         jt.uncached("a damaged index")
