@@ -203,26 +203,21 @@ class _OwnKernel(fofly.envs.Problem):
         return CompiledFitness(kernel, ())
 
 
-@pytest.mark.slow
-def test_fused_hmfoa_on_kernels_that_come_and_go(monkeypatch):
-    """A kernel that takes the problem's kernel is not cached by numba: its cache key holds
-    that kernel, so entries piled up on disk (one per process and kernel), and saving its
-    index once a problem's kernel was gone failed a test run ("ReferenceError: underlying
-    object has vanished")."""
-    import gc
-
+def test_fused_hmfoa_on_a_plugins_own_kernel_writes_no_cache(monkeypatch):
+    """HMFOA's kernel, which takes the problem's kernel, is not cached by numba: its cache
+    key holds that kernel, so entries piled up on disk (one per process and kernel) and
+    saving the index, once a problem's kernel was gone, failed a test run ("ReferenceError:
+    underlying object has vanished")."""
     from fofly.algorithms import _hmfoa_compiled
 
-    monkeypatch.setattr(runner, "FUSED_MIN_EVALS", 0)
     kw = dict(pop_size=6, max_iter=3, seed=0)
-    best = []
-    for scale in (2.0, 4.0):  # powers of two: scaling back is exact
-        problem = _OwnKernel(scale)
-        res = fofly.minimize(problem, "hmfoa", **kw)
-        assert res.nfev == problem.nfev > 0
-        best.append(float(res.fun) / scale)
-        del problem, res
-        gc.collect()
-    assert best[0] == best[1]  # the same search, scaled
+    runs = []
+    for threshold in (0, 10**18):  # fused, then ask/tell
+        monkeypatch.setattr(runner, "FUSED_MIN_EVALS", threshold)
+        problem = _OwnKernel(2.0)
+        runs.append((fofly.minimize(problem, "hmfoa", **kw), problem.nfev))
+    (fused, n_fused), (plain, n_plain) = runs
+    assert np.array_equal(fused.x, plain.x) and fused.fun == plain.fun
+    assert n_fused == n_plain == fused.nfev > 0
     folder = Path(_hmfoa_compiled.__file__).parent / "__pycache__"
     assert not list(folder.glob("_hmfoa_compiled.*.nb[ic]"))  # nothing written to disk
