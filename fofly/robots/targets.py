@@ -11,11 +11,13 @@ unit quaternion (scalar first, normalised) or URDF roll-pitch-yaw (``R = Rz(Y) R
 from __future__ import annotations
 
 import csv
+import io
+import itertools
 import json
 import math
 import os
 import re
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from pathlib import Path
 from typing import IO, Any
 
@@ -316,14 +318,29 @@ def _open_regular(path: str, max_bytes: int) -> IO[bytes]:
 
 
 # -- CSV ---------------------------------------------------------------------------------------
-def _csv_lines(fh: IO[bytes], where: str, encoding: str, counter: list[int]) -> Iterator[str]:
-    """Decoded lines of a CSV file, each at most :data:`MAX_LINE_CHARS` bytes; ``counter[0]``
-    is the number of the last line read."""
-    codec = "utf-8-sig" if encoding.lower().replace("-", "") == "utf8" else encoding
+#: The bytes of a targets CSV read as one group of whole lines: a group of plain rows is
+#: converted in one call (:func:`_plain_rows`); in any other, the plain parts of down to
+#: ``_CSV_PIECE`` lines are, and the rest is read line by line.
+_CSV_GROUP_BYTES = 8 * 2**20
+_CSV_PIECE = 1024
+
+
+def _raw_lines(fh: IO[bytes]) -> Iterator[bytes]:
+    """The raw lines of ``fh``, each at most :data:`MAX_LINE_CHARS` ``+ 1`` bytes."""
     while True:
         raw = fh.readline(MAX_LINE_CHARS + 1)
         if not raw:
             return
+        yield raw
+
+
+def _csv_lines(
+    raws: Iterable[bytes], where: str, encoding: str, counter: list[int]
+) -> Iterator[str]:
+    """Decoded lines of a CSV file, each at most :data:`MAX_LINE_CHARS` bytes; ``counter[0]``
+    is the number of the last line read."""
+    codec = "utf-8-sig" if encoding.lower().replace("-", "") == "utf8" else encoding
+    for raw in raws:
         counter[0] += 1
         if len(raw) > MAX_LINE_CHARS:
             raise ArgumentValueError(
@@ -338,14 +355,137 @@ def _csv_lines(fh: IO[bytes], where: str, encoding: str, counter: list[int]) -> 
             ) from None
 
 
+def _group(fh: IO[bytes]) -> tuple[bytes, list[bytes]]:
+    """The next whole lines of ``fh``, about :data:`_CSV_GROUP_BYTES` of them: the bytes and
+    the raw lines as :func:`_raw_lines` reads them (``b""`` and ``[]`` at the end)."""
+    data = fh.read(_CSV_GROUP_BYTES)
+    if data and not data.endswith(b"\n"):
+        data += fh.readline(MAX_LINE_CHARS + 1)  # the rest of the last line
+    parts = data.split(b"\n")
+    lines = [p + b"\n" for p in parts[:-1]]
+    if parts[-1]:  # the file's last line without a newline, or a line too long to end here
+        lines.append(parts[-1])
+    return data, lines
+
+
+def _plain_rows(
+    data: bytes, lines: list[bytes], idx: list[int], encoding: str
+) -> np.ndarray | None:
+    """The rows of a group of plain lines in one call: no quote or carriage return, no
+    field over :data:`MAX_NUMBER_CHARS` bytes, text in ``encoding``, finite numbers in the
+    ``idx`` columns, no blank line and no zero quaternion.  ``None`` for any other group,
+    which is read line by line: the same values (numpy's parser rounds as Python's
+    ``float`` does) and, for a bad line, the same error."""
+    if b'"' in data or b"\r" in data:
+        return None
+    if max(map(len, lines)) > MAX_NUMBER_CHARS and (
+        max(map(len, data.replace(b"\n", b",").split(b","))) > MAX_NUMBER_CHARS
+    ):
+        return None  # a field too long (or a line)
+    try:
+        text = data.decode(encoding)
+        A = np.loadtxt(
+            io.StringIO(text), delimiter=",", comments=None, usecols=idx, dtype=np.float64,
+            ndmin=2, encoding=None,
+        )  # fmt: skip
+    except (UnicodeDecodeError, ValueError):
+        return None
+    if A.shape[0] != len(lines) or not np.isfinite(A).all():
+        return None  # a blank line skipped, or a value that is refused line by line
+    if A.shape[1] == 7 and (np.linalg.norm(A[:, 3:], axis=1) < 1e-9).any():
+        return None
+    return A
+
+
+class _CsvRows:
+    """The rows of a targets CSV after its header, converted group by group.
+
+    A group of plain lines is converted in one call (:func:`_plain_rows`); a group that is
+    not is halved until its plain parts are, down to :data:`_CSV_PIECE` lines, which are
+    read line by line.  Rows read line by line are converted when they hold no fault, and
+    otherwise (refused, naming the line) when :data:`_CSV_CHUNK` rows counted from the
+    file's first row are read, so a file with several faults reports the one it always did.
+    """
+
+    def __init__(
+        self, where: str, encoding: str, counter: list[int], header: list[str],
+        names: tuple[str, ...],
+    ) -> None:  # fmt: skip
+        self.where, self.encoding, self.counter = where, encoding, counter
+        self.header, self.names = header, names
+        self.idx = [header.index(n) for n in names]
+        self.need = max(self.idx) + 1
+        self.chunks: list[np.ndarray] = []
+        self.rows: list[list[str]] = []
+        self.lines: list[int] = []
+        self.done = 0  # rows converted since the last multiple of _CSV_CHUNK
+
+    def group(self, data: bytes, lines: list[bytes]) -> None:
+        """Convert one group (:func:`_group`): plain parts in one call each, in order."""
+        todo = [(0, len(lines))]
+        while todo:
+            lo, hi = todo.pop()
+            piece = lines[lo:hi]
+            if not self.rows:  # no faulty row waits for its chunk's end
+                whole = data if hi - lo == len(lines) else b"".join(piece)
+                A = _plain_rows(whole, piece, self.idx, self.encoding)
+                if A is not None:
+                    self.chunks.append(A)
+                    self.counter[0] += len(piece)
+                    self.done = (self.done + len(piece)) % _CSV_CHUNK
+                    continue
+                if hi - lo > _CSV_PIECE:
+                    mid = (lo + hi) // 2
+                    todo += [(mid, hi), (lo, mid)]
+                    continue
+            self.by_line(piece)
+            if self.rows:  # converted now if they hold no fault, else at the chunk's end
+                try:
+                    self.chunks.append(_csv_chunk(self.rows, self.lines, self.names, self.where))
+                except ArgumentValueError:
+                    continue
+                self.done = (self.done + len(self.rows)) % _CSV_CHUNK
+                self.rows, self.lines = [], []
+
+    def by_line(self, raws: Iterable[bytes]) -> None:
+        """Read raw lines one by one, as csv does (a quoted field may span lines)."""
+        where, idx, need = self.where, self.idx, self.need
+        for r in csv.reader(_csv_lines(raws, where, self.encoding, self.counter)):
+            if len(r) < need or not r[idx[0]]:
+                if not any(c.strip() for c in r):
+                    continue  # a blank line
+            if len(r) < need:
+                raise ArgumentValueError(
+                    f"{where}: line {self.counter[0]} has {len(r)} field(s), the header "
+                    f"names {len(self.header)}"
+                )
+            self.rows.append([r[i] for i in idx])
+            self.lines.append(self.counter[0])
+            if self.done + len(self.rows) == _CSV_CHUNK:
+                self.chunks.append(_csv_chunk(self.rows, self.lines, self.names, where))
+                self.rows, self.lines, self.done = [], [], 0
+
+    def array(self) -> np.ndarray:
+        """Every row, ``(K, len(names))`` (the rows left converted, faults refused)."""
+        if self.rows:
+            self.chunks.append(_csv_chunk(self.rows, self.lines, self.names, self.where))
+            self.rows, self.lines = [], []
+        if not self.chunks:
+            raise ArgumentValueError(f"{self.where}: no target rows")
+        A = self.chunks[0] if len(self.chunks) == 1 else np.concatenate(self.chunks)
+        self.chunks = []
+        return A
+
+
 def _read_csv(path: str, degrees: bool, max_bytes: int, encoding: str) -> np.ndarray:
     """Stream a targets CSV: rows are converted in chunks and the first bad row stops the
-    read, so memory grows with the targets, not with the text or the errors."""
+    read, so memory grows with the targets, not with the text or the errors (the rows:
+    :class:`_CsvRows`).  From a group holding a quote on, the rest of the file is read line
+    by line (a quoted field may span lines)."""
     where = _where(path)
     counter = [0]
-    chunks: list[np.ndarray] = []
     with _open_regular(path, max_bytes) as fh:
-        reader = csv.reader(_csv_lines(fh, where, encoding, counter))
+        reader = csv.reader(_csv_lines(_raw_lines(fh), where, encoding, counter))
         try:
             header = [h.strip().lower() for h in next(reader, [])]
             names = next((n for n in (_QUAT_COLUMNS, _RPY_COLUMNS) if set(n) <= set(header)), None)
@@ -355,34 +495,20 @@ def _read_csv(path: str, degrees: bool, max_bytes: int, encoding: str) -> np.nda
                     f"{where}: the CSV header must name the columns {','.join(_QUAT_COLUMNS)} "
                     f"or {','.join(_RPY_COLUMNS)}; got {shown}"
                 )
-            idx = [header.index(n) for n in names]
-            need = max(idx) + 1
-            rows: list[list[str]] = []
-            lines: list[int] = []
-            for r in reader:
-                if len(r) < need or not r[idx[0]]:
-                    if not any(c.strip() for c in r):
-                        continue  # a blank line
-                if len(r) < need:
-                    raise ArgumentValueError(
-                        f"{where}: line {counter[0]} has {len(r)} field(s), the header names "
-                        f"{len(header)}"
-                    )
-                rows.append([r[i] for i in idx])
-                lines.append(counter[0])
-                if len(rows) == _CSV_CHUNK:
-                    chunks.append(_csv_chunk(rows, lines, names, where))
-                    rows, lines = [], []
-            if rows:
-                chunks.append(_csv_chunk(rows, lines, names, where))
+            rows = _CsvRows(where, encoding, counter, header, names)
+            while True:
+                data, group = _group(fh)
+                if not group:
+                    break
+                if b'"' in data:
+                    rows.by_line(itertools.chain(group, _raw_lines(fh)))
+                    break
+                rows.group(data, group)
+            A = rows.array()
         except csv.Error as exc:
             raise ArgumentValueError(
                 f"{where}: not readable CSV at line {counter[0]}: {_excerpt(str(exc), 120)}"
             ) from None
-    if not chunks:
-        raise ArgumentValueError(f"{where}: no target rows")
-    A = chunks[0] if len(chunks) == 1 else np.concatenate(chunks)
-    del chunks
     if len(names) == 7:
         return pose_from_xyz(A[:, :3], quat=A[:, 3:])
     return pose_from_xyz(A[:, :3], rpy=A[:, 3:], degrees=degrees)
