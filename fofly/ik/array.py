@@ -14,8 +14,8 @@ import numpy as np
 from ._backend import Backend
 from .engine import Job, Outcome
 from .lm import MU_MAX, LMState, Solver, stalled, wrap_turn
-from .sampling import start_box, start_points
-from .selection import CONVERGED, FAILED, PENDING, select
+from .sampling import lattice_points, start_box, start_points
+from .selection import CONVERGED, FAILED, PENDING, full_turn_joints, select
 
 __all__ = ["run_array"]
 
@@ -41,7 +41,10 @@ def run_array(job: Job, bk: Backend) -> Outcome:
         z = np.zeros(K, np.int64)  # spent before it starts: nothing to allocate
         none = np.full((K, S, n), np.nan)
         return Outcome(none, z, none[:, 0].copy(), z, z.copy(), z.copy(), True, np.zeros(K, bool))
-    solver = Solver(robot, np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0)), bk, job.mask)
+    # several solutions: lattice restarts, full-turn joints drawn over their box and wrapping
+    full = full_turn_joints(robot) if S > 1 else None
+    T34 = np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0))
+    solver = Solver(robot, T34, bk, job.mask, wrap=full)
     status = np.zeros((K, A), np.int8)
     res_q = np.zeros((K, A, n))
     res_E = np.full((K, A), np.inf)
@@ -90,7 +93,10 @@ def run_array(job: Job, bk: Backend) -> Outcome:
             q[isfix] = job.fixed[tg[isfix], at[isfix]]
         rnd = ~isfix
         if rnd.any():
-            q[rnd] = start_points(job.streams, tg[rnd], at[rnd] - F, lo_s, hi_s)
+            if full is None:
+                q[rnd] = start_points(job.streams, tg[rnd], at[rnd] - F, lo_s, hi_s)
+            else:
+                q[rnd] = lattice_points(job.streams, tg[rnd], at[rnd] - F, lo_s, hi_s, full)
         evals[:] += np.bincount(tg, minlength=K)
         new = solver.start(np.ascontiguousarray(q.T), tg, at)
         state = new if state is None or state.size == 0 else LMState.concat(state, new)

@@ -56,10 +56,18 @@ from .lm import (
     position_weight,
 )
 from .mask import parse_mask
-from .sampling import START_GROWTH, START_WIDTH, start_box
-from .selection import PATIENCE
+from .sampling import START_GROWTH, START_WIDTH, lattice_steps, start_box
+from .selection import PATIENCE, full_turn_joints
 
-__all__ = ["monotonic", "run_compiled", "run_one", "run_targets", "start_point", "stream_key"]
+__all__ = [
+    "lattice_point",
+    "monotonic",
+    "run_compiled",
+    "run_one",
+    "run_targets",
+    "start_point",
+    "stream_key",
+]
 
 #: The kernel reads a monotonic clock before every attempt (:func:`monotonic`) and returns to
 #: Python after at most ``YIELD_S`` seconds (plus the attempt under way), so a KeyboardInterrupt
@@ -132,6 +140,24 @@ def start_point(s_key, restart, lo, hi, box, q):
         z = _mix(s_key + (c + _ONE) * _GOLD)
         u = np.float64(z >> _S11) * _INV53
         u = (1.0 - width) / 2.0 + width * u
+        q[j] = lo[j] + (hi[j] - lo[j]) * u
+
+
+@jit(nogil=True)
+def lattice_point(s_key, restart, lo, hi, box, alpha, full, q):
+    """Restart ``restart`` of stream ``s_key`` into ``q`` for a search of several solutions:
+    :func:`fofly.ik.sampling.lattice_points`, one row (``alpha`` the lattice's steps,
+    ``full`` the joints drawn over all of the box from the first restart)."""
+    width0, growth = box
+    r = np.float64(restart)
+    width = min(1.0, width0 + (1.0 - width0) * r / growth)
+    n = q.shape[0]
+    for j in range(n):
+        z = _mix(s_key + (np.uint64(j) + _ONE) * _GOLD)  # restart 0's draw
+        x = np.float64(z >> _S11) * _INV53 + r * alpha[j]
+        u = x - math.floor(x)
+        w = 1.0 if full[j] else width
+        u = (1.0 - w) / 2.0 + w * u
         q[j] = lo[j] + (hi[j] - lo[j]) * u
 
 
@@ -293,12 +319,15 @@ def _workspace(n):
 
 @jit(nogil=True)
 def _attempt(
-    bases, c0, axes, prism, lo, hi, w_pos, T, q, pos_tol, rot_tol, max_iter, consts, ws, mk
-):
+    bases, c0, axes, prism, lo, hi, w_pos, T, q, pos_tol, rot_tol, max_iter, consts, ws, mk,
+    wrap,
+):  # fmt: skip
     """One attempt from ``q`` (projected into the box), to its end; ``q`` holds its last point.
 
     Returns (status, E, iterations).  ``consts`` = (mu_start, mu_min, mu_max, lambda_0,
-    stall_every, stall_ratio); ``ws`` the :func:`_workspace`.
+    stall_every, stall_ratio); ``ws`` the :func:`_workspace`; ``wrap`` (n,) bool the joints
+    a step carries out through one end of the range and back in a turn away (the ``wrap``
+    of :class:`fofly.ik.lm.Solver`; all False: the plain projection).
     """
     mu_start, mu_min, mu_max, lam0, stall_every, stall_ratio = consts
     frames, M, Mn, J, Jn, Jm, e, en, y, g, dq, qn, rhs, A, L, sc = ws
@@ -322,7 +351,7 @@ def _attempt(
             for r in range(2, 6):
                 s += J[r, j] * e[r]
             g[j] = s
-            free = not ((q[j] <= lo[j] and s < 0.0) or (q[j] >= hi[j] and s > 0.0))
+            free = wrap[j] or not ((q[j] <= lo[j] and s < 0.0) or (q[j] >= hi[j] and s > 0.0))
             fr = 1.0 if free else 0.0
             for r in range(6):
                 Jm[r, j] = J[r, j] * fr
@@ -354,7 +383,13 @@ def _attempt(
                 A[a, a] += lam
             _cholesky_solve(A, rhs, dq, L, sc)
         for j in range(n):
-            qn[j] = min(max(q[j] + dq[j], lo[j]), hi[j])
+            x = q[j] + dq[j]
+            if wrap[j]:
+                if x > hi[j] and x - TWO_PI >= lo[j]:
+                    x = x - TWO_PI
+                elif x < lo[j] and x + TWO_PI <= hi[j]:
+                    x = x + TWO_PI
+            qn[j] = min(max(x, lo[j]), hi[j])
         En, pn, rn = _evaluate(bases, c0, axes, prism, w_pos, T, qn, frames, Mn, Jn, en, mk)
         if En < E:
             q[:] = qn
@@ -388,7 +423,7 @@ def run_targets(
     bases, c0, axes, prism, lo, hi, clo, chi, cont, w_pos, targets, keys, index, fixed,
     restarts, num, min_distance, pos_tol, rot_tol, max_iter, box, consts,
     next_a, count, chosen, best_q, best_E, iters, evals, settled, k0, k1, cap, spent,
-    timeout, expired, remaining, circ, mk, last_new, patience,
+    timeout, expired, remaining, circ, mk, last_new, patience, alpha, full, wrap,
 ):  # fmt: skip
     """Run targets ``k0 .. k1 - 1`` until they are settled or ``remaining`` seconds are spent
     (state in place; returns the first target not yet settled, ``k1`` when all are).
@@ -397,6 +432,9 @@ def run_targets(
     iteration projects onto (``-inf`` / ``inf`` for the continuous joints ``cont``, whose end
     points are wrapped to ``(-pi, pi]``); the ``circ`` joints are compared on the circle
     (:func:`fofly.ik.selection.circular_joints`); ``mk`` the mask (:func:`_evaluate`).
+    With ``num > 1`` the restarts are :func:`lattice_point`'s (``alpha``, ``full``) and the
+    ``wrap`` joints cross the ends of their ranges (:func:`_attempt`); with one solution
+    the restarts are :func:`start_point`'s (``wrap`` all False).
 
     ``targets`` (K, 3, 4) top rows; ``keys`` (K, 2) / ``index`` (K,) the sampling streams;
     ``fixed`` (K, F, n) the fixed first attempts; ``box`` = (START_WIDTH, START_GROWTH) of
@@ -435,11 +473,13 @@ def run_targets(
             next_a[k] += 1
             if a < F:
                 q[:] = fixed[k, a]
+            elif num > 1:
+                lattice_point(s_key, a - F, lo, hi, box, alpha, full, q)
             else:
                 start_point(s_key, a - F, lo, hi, box, q)
             status, E, it = _attempt(
                 bases, c0, axes, prism, clo, chi, w_pos, targets[k], q, pos_tol, rot_tol,
-                max_iter, consts, ws, mk,
+                max_iter, consts, ws, mk, wrap,
             )  # fmt: skip
             _wrap(q, cont)
             iters[k] += it
@@ -502,9 +542,12 @@ _KERNEL_ARGS: weakref.WeakKeyDictionary[Any, dict[Any, tuple[Any, ...]]] = (
 _MASKS: dict[Any, tuple[Any, ...]] = {}  # a Mask -> its kernel arguments (mode, scale, counted)
 
 
-def _kernel_chain(robot: Any, S: int, circular: Any) -> tuple[tuple[Any, ...], np.ndarray]:
+def _kernel_chain(
+    robot: Any, S: int, circular: Any
+) -> tuple[tuple[Any, ...], np.ndarray, tuple[Any, ...]]:
     """(the chain's kernel arguments with the start box of ``S`` solutions, the joints compared
-    on the circle), built once per robot and kind of call."""
+    on the circle, the search's ``(alpha, full, wrap)`` of :func:`run_targets`), built once
+    per robot and kind of call."""
     per = _KERNEL_ARGS.get(robot)
     if per is None:
         per = _KERNEL_ARGS[robot] = {}
@@ -515,7 +558,12 @@ def _kernel_chain(robot: Any, S: int, circular: Any) -> tuple[tuple[Any, ...], n
         lo, hi = (np.array(b, np.float64, order="C") for b in start_box(robot, circular, S))
         chain = (*chain[:4], lo, hi, *chain[6:])  # the start box depends on S and circular
         circ = np.array(chain[8] if circular is None else circular, np.bool_, order="C")
-        hit = per[key] = (chain, circ)
+        n = robot.dof
+        alpha = np.array(lattice_steps(n), np.float64, order="C")
+        full = np.zeros(n, np.bool_)
+        if S > 1:  # several solutions: the lattice restarts and the wrapping joints
+            full = np.array(full_turn_joints(robot), np.bool_, order="C")
+        hit = per[key] = (chain, circ, (alpha, full, full.copy()))
     return hit
 
 
@@ -569,7 +617,7 @@ def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
 
 def _drive(
     args: tuple[Any, ...], K: int, cap: Any, spent: Any, timeout: float, expired: Any,
-    circ: Any, mk: Any, last_new: Any, deadline: float | None,
+    circ: Any, mk: Any, last_new: Any, deadline: float | None, search: tuple[Any, ...],
 ) -> bool:  # fmt: skip
     """Call the kernel until every target is settled (True: the deadline stopped it first).
 
@@ -585,7 +633,7 @@ def _drive(
                 return True
         k0 = call(
             run_targets, *args, k0, K, cap, spent, timeout, expired, remaining, circ, mk,
-            last_new, PATIENCE,
+            last_new, PATIENCE, *search,
         )  # fmt: skip
     return False
 
@@ -599,7 +647,7 @@ def run_compiled(job: Job) -> Outcome:
     """
     robot = job.robot
     K, n, S = job.num_targets, robot.dof, job.num_solutions
-    chain, circ = _kernel_chain(robot, S, job.circular)
+    chain, circ, search = _kernel_chain(robot, S, job.circular)
     mk = _mask_args(job.mask)
     # fresh writable copies: numba compiles one specialisation per array flag set
     T = np.array(job.targets[:, :3, :], np.float64, order="C")
@@ -620,7 +668,9 @@ def run_compiled(job: Job) -> Outcome:
         job.rot_tol, job.max_iter, _BOX, _CONSTS, next_a, count, chosen, best_q, best_E,
         iters, evals, settled,
     )  # fmt: skip
-    timed_out = _drive(args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline)
+    timed_out = _drive(
+        args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline, search
+    )
     return Outcome(
         chosen, count, best_q, iters, evals, next_a, timed_out or bool(expired.any()),
         expired=expired,
@@ -646,7 +696,7 @@ def run_one(
     hit = _SINGLE.get(robot)
     if hit is None or hit[0] is not circular:
         hit = _SINGLE[robot] = (circular, *_kernel_chain(robot, 1, circular), np.zeros((1, 0, n)))
-    _, chain, circ, fixed = hit
+    _, chain, circ, search, fixed = hit
     mk = _mask_args(mask)
     next_a, count, iters, evals, last_new, cap, chosen, best_q, best_E, spent, settled, expired = (
         _state(1, 1, n, 0.0)
@@ -663,11 +713,11 @@ def run_one(
         while k0 < 1:
             k0 = call(
                 run_targets, *args, 0, 1, cap, spent, tmo, expired, YIELD_S, circ, mk,
-                last_new, PATIENCE,
+                last_new, PATIENCE, *search,
             )  # fmt: skip
         timed_out = False
     else:
-        timed_out = _drive(args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline)
+        timed_out = _drive(args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline, search)
     if count[0] == 0:
         chosen[0, 0] = best_q[0]  # no solution: the best attempt, for a look
     M = np.empty((1, 4, 4))

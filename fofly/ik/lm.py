@@ -187,8 +187,13 @@ class Solver:
     """The per-robot constants and the batched iteration."""
 
     def __init__(
-        self, robot: Any, targets34T: np.ndarray, bk: Backend | None = None, mask: Any = None
-    ) -> None:
+        self, robot: Any, targets34T: np.ndarray, bk: Backend | None = None, mask: Any = None,
+        wrap: np.ndarray | None = None,
+    ) -> None:  # fmt: skip
+        """``wrap`` ``(n,)`` bool (or None): joints a step may carry out of the range through
+        one end and back in a turn away (:func:`fofly.ik.selection.full_turn_joints`): the
+        step's value less (or plus) 2 pi where that lies within the limits, then projected;
+        those joints are never frozen at a limit."""
         self.robot = robot
         self.mask = None if mask is None or mask.full else mask  # a fofly.ik.mask.Mask
         self.bk = bk = bk or Backend()
@@ -197,6 +202,9 @@ class Solver:
         self.lower, self.upper = bk.asarray(lower[:, None]), bk.asarray(upper[:, None])
         self.targets = bk.asarray(targets34T)  # (4, 3, K): columns of each target's top rows
         self.w = position_weight(robot)
+        self.wrap = None
+        if wrap is not None and np.asarray(wrap, bool).any():
+            self.wrap = bk.asarray(np.asarray(wrap, bool)[:, None]) > 0.5  # bool, (n, 1)
 
     # -- evaluation ------------------------------------------------------------------------
     def evaluate(self, q: np.ndarray, target: np.ndarray) -> tuple[Any, ...]:
@@ -314,6 +322,8 @@ class Solver:
         at_lo = q <= self.lower
         at_hi = q >= self.upper
         free = ~((at_lo & (g < 0)) | (at_hi & (g > 0)))
+        if self.wrap is not None:
+            free = free | self.wrap
         Jm = J * free
         lam = s.mu * s.E + LAMBDA_0
         if self.n >= 6:
@@ -331,7 +341,14 @@ class Solver:
             d = bk.arange(self.n)
             A[d, d] += lam
             dq = _cholesky_solve(A, g * free, bk.sqrt)
-        qn = bk.clip(q + dq, self.lower, self.upper)
+        x = q + dq
+        if self.wrap is not None:  # out through one end, back in a turn away (same pose)
+            lo, hi, wr = self.lower, self.upper, self.wrap
+            down, up = x - TWO_PI, x + TWO_PI
+            x = xp.where(
+                wr & (x > hi) & (down >= lo), down, xp.where(wr & (x < lo) & (up <= hi), up, x)
+            )
+        qn = bk.clip(x, self.lower, self.upper)
         M, Jn, en, En, pos, rot = self.evaluate(qn, s.target)
         ok = En < s.E
         rej_np = np.flatnonzero(~bk.to_numpy(ok))

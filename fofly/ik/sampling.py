@@ -25,7 +25,16 @@ import numpy as np
 
 from .._seeding import target_seeds
 
-__all__ = ["START_GROWTH", "START_WIDTH", "Streams", "start_box", "start_points", "streams"]
+__all__ = [
+    "START_GROWTH",
+    "START_WIDTH",
+    "Streams",
+    "lattice_points",
+    "lattice_steps",
+    "start_box",
+    "start_points",
+    "streams",
+]
 
 _GOLD = np.uint64(0x9E3779B97F4A7C15)
 _C1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -84,6 +93,42 @@ def start_points(
     u = st.uniform(targets, restarts, lo.shape[0])
     r = np.asarray(restarts, np.float64)
     width = np.minimum(1.0, START_WIDTH + (1.0 - START_WIDTH) * r / START_GROWTH)[:, None]
+    u = (1.0 - width) / 2.0 + width * u
+    return lo + (hi - lo) * u
+
+
+def lattice_steps(n: int) -> np.ndarray:
+    """``(n,)``: the additive recurrence of the ``R_n`` low-discrepancy sequence (Roberts'
+    generalised golden ratio: ``alpha_j = g^-(j+1) mod 1``, ``g`` the root > 1 of
+    ``x^(n+1) = x + 1``): the points ``frac(u_0 + r alpha)`` fill the unit cube evenly for
+    every prefix of ``r = 0, 1, 2, ...``."""
+    g = 2.0
+    for _ in range(64):  # the fixed point of g = (1 + g)^(1 / (n + 1)), to the last bit
+        g = (1.0 + g) ** (1.0 / (n + 1))
+    return np.array([(1.0 / g) ** (j + 1) % 1.0 for j in range(n)], np.float64)
+
+
+def lattice_points(
+    st: Streams, targets: np.ndarray, restarts: np.ndarray, lower: np.ndarray,
+    upper: np.ndarray, full: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """``(M, n)`` start points of a search for several solutions: restart ``r`` of target
+    ``k`` is ``u = frac(u_0 + r alpha)`` (``u_0`` the target's uniform draw of restart 0,
+    ``alpha`` = :func:`lattice_steps`) in the growing start box of :func:`start_points`,
+    except that a joint of ``full`` (``(n,)`` bool: a range of a whole turn or more, where no
+    middle is better than another) is drawn over all of its box from the first restart.
+
+    A target's restarts spread over its joint space more evenly than independent draws, so
+    its branches are met in fewer attempts (each restart is still a function of the
+    target's stream and its index alone)."""
+    lo, hi = np.asarray(lower, np.float64), np.asarray(upper, np.float64)
+    n = lo.shape[0]
+    r = np.asarray(restarts, np.float64)
+    u0 = st.uniform(targets, np.zeros(r.shape[0], np.int64), n)
+    x = u0 + r[:, None] * lattice_steps(n)
+    u = x - np.floor(x)
+    width = np.minimum(1.0, START_WIDTH + (1.0 - START_WIDTH) * r / START_GROWTH)[:, None]
+    width = np.where(np.asarray(full, bool), 1.0, width)
     u = (1.0 - width) / 2.0 + width * u
     return lo + (hi - lo) * u
 

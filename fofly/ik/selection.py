@@ -21,6 +21,7 @@ __all__ = [
     "FAILED",
     "PENDING",
     "circular_joints",
+    "full_turn_joints",
     "joint_distance",
     "order_by_distance",
     "select",
@@ -43,6 +44,24 @@ def circular_joints(robot: Any) -> np.ndarray:
     span = np.asarray(robot.upper, np.float64) - np.asarray(robot.lower, np.float64)
     prism = np.asarray(robot.prismatic, dtype=bool)
     return cont | ((span > TWO_PI) & ~prism)
+
+
+#: A revolute joint whose range falls short of a whole turn by at most this (rad) is a full-turn
+#: joint (:func:`full_turn_joints`): a URDF's ``3.14159`` stands for pi.
+FULL_TURN_SLACK = 1e-4
+
+
+def full_turn_joints(robot: Any) -> np.ndarray:
+    """(n,) bool: the bounded revolute joints whose range spans a whole turn or more (within
+    :data:`FULL_TURN_SLACK`): a ±pi or ±2 pi UR joint.  With ``num_solutions > 1`` their
+    restarts are drawn over the whole start box from the first one
+    (:func:`fofly.ik.sampling.lattice_points`), and a step that leaves the range through
+    one end re-enters it a turn away (:class:`fofly.ik.lm.Solver`'s ``wrap``): the same
+    pose, so a branch across the seam at ±pi is reached instead of stalling at a limit."""
+    span = np.asarray(robot.upper, np.float64) - np.asarray(robot.lower, np.float64)
+    cont = np.asarray(robot.continuous, dtype=bool)
+    prism = np.asarray(robot.prismatic, dtype=bool)
+    return (span >= TWO_PI - FULL_TURN_SLACK) & ~cont & ~prism
 
 
 def _circle(diff: np.ndarray) -> np.ndarray:
