@@ -215,6 +215,76 @@ def _one_target_latency(arm, T, n_lat, rounds, tight, have_rtb):
               f"({n_lat} targets x {rounds} rounds)")  # fmt: skip
 
 
+def _ur_like_urdf(limit):
+    """A UR5-like arm (UR5's frames, metres) with every joint within ``±limit``."""
+    frames = [("0 0 0.089", "0 0 0", "0 0 1"), ("0 0.136 0", "0 1.5708 0", "0 1 0"),
+              ("0 -0.12 0.425", "0 0 0", "0 1 0"), ("0 0 0.392", "0 1.5708 0", "0 1 0"),
+              ("0 0.093 0", "0 0 0", "0 0 1"), ("0 0 0.095", "0 0 0", "0 1 0")]  # fmt: skip
+    links = ["base_link", *(f"link{i}" for i in range(1, 7)), "tool0"]
+    body = "".join(f'<link name="{n}"/>' for n in links)
+    joint = ('<joint name="{}" type="{}"><parent link="{}"/><child link="{}"/>'
+             '<origin xyz="{}" rpy="{}"/><axis xyz="{}"/>{}</joint>')  # fmt: skip
+    lim = f'<limit lower="{-limit!r}" upper="{limit!r}" effort="10" velocity="1"/>'
+    for i, (xyz, rpy, axis) in enumerate(frames):
+        body += joint.format(
+            f"joint{i + 1}", "revolute", links[i], links[i + 1], xyz, rpy, axis, lim
+        )
+    body += joint.format("tool0_joint", "fixed", "link6", "tool0", "0 0.082 0", "-1.5708 0 0",
+                         "1 0 0", "")  # fmt: skip
+    return f'<robot name="ur-like">{body}</robot>'
+
+
+def _distinct(sols, circ):
+    """The solutions of ``sols`` pairwise 0.1 rad apart (the ``circ`` joints on the circle)."""
+    from fofly.ik.selection import joint_distance
+
+    out = []
+    for q in sols:
+        if all(joint_distance(q, p, circ).max() >= 0.1 for p in out):
+            out.append(q)
+    return out
+
+
+def num_solutions_row(arm, T, pos_tol, rounds, branches):
+    """``num_solutions=8`` against one solution on the same targets: the FK evaluations' and
+    the wall time's ratio (median of ``rounds`` interleaved rounds), the solutions per target
+    and, with ``branches`` (a 6-joint arm, whose solutions are isolated), the distinct
+    branches found (modulo 2 pi on a joint spanning a full turn) against those the same
+    call with 6 seeds finds together."""
+    from fofly.ik.selection import circular_joints, full_turn_joints
+
+    kw = dict(pos_tol=pos_tol, seed=1)
+    fofly.ik.solve(arm, T[:1], **kw)  # warm-up: the per-robot constants of both searches
+    fofly.ik.solve(arm, T[:1], num_solutions=8, **kw)
+    w1, w8 = [], []
+    for _ in range(max(1, rounds)):
+        t = time.perf_counter()
+        one = fofly.ik.solve(arm, T, **kw)
+        w1.append(time.perf_counter() - t)
+        t = time.perf_counter()
+        many = fofly.ik.solve(arm, T, num_solutions=8, **kw)
+        w8.append(time.perf_counter() - t)
+    fk = many.fk_evaluations.sum() / one.fk_evaluations.sum()
+    wall = float(np.median(w8) / np.median(w1))
+    line = (f"num_solutions=8 on {len(T)}: FK evaluations x{fk:.1f}, wall x{wall:.1f} of one "
+            f"solution; solutions per target {many.n_solutions.mean():.2f} (8 for "
+            f"{np.mean(many.n_solutions == 8):.1%}); success {many.success.mean():.1%} "
+            f"(one: {one.success.mean():.1%})")  # fmt: skip
+    if branches:
+        circ = circular_joints(arm) | full_turn_joints(arm)
+        found = [list(many.joints[k, : many.n_solutions[k]]) for k in range(len(T))]
+        known = [list(x) for x in found]
+        for seed in range(2, 7):
+            r = fofly.ik.solve(arm, T, pos_tol=pos_tol, seed=seed, num_solutions=8)
+            for k in range(len(T)):
+                known[k] += list(r.joints[k, : r.n_solutions[k]])
+        nb = sum(len(_distinct(x, circ)) for x in found)
+        nk = sum(len(_distinct(x, circ)) for x in known)
+        line += (f"; branches {nb / len(T):.2f} per target of {nk / len(T):.2f} that 6 seeds "
+                 f"find together ({nb / nk:.1%})")  # fmt: skip
+    print(line)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a short run (fewer targets)")
@@ -312,16 +382,14 @@ def main() -> None:
         print(f"fofly[array] one target: median {med:.2f} ms, p99 {p99:.2f} ms")
         if not have_rtb:
             print("  rtb latency skipped: roboticstoolbox-python is not installed")
-        Tn = T[:n_multi]
-        t = time.perf_counter()
-        one = fofly.ik.solve(arm, Tn, pos_tol=tight[0], seed=1)
-        t1 = time.perf_counter() - t
-        t = time.perf_counter()
-        many = fofly.ik.solve(arm, Tn, pos_tol=tight[0], seed=1, num_solutions=8)
-        t8 = time.perf_counter() - t
-        print(f"num_solutions=8 on {len(Tn)}: 8 found for {np.mean(many.n_solutions == 8):.1%}, "
-              f"mean {many.n_solutions.mean():.2f}; time x{t8 / t1:.1f} of one solution "
-              f"(one: {one.success.mean():.1%})")  # fmt: skip
+        num_solutions_row(arm, T[:n_multi], tight[0], args.rounds, branches=False)
+    print("\nUR5-like arms written for the benchmark (6 joints, metres):")
+    for label, lim in (("±2pi", 2 * np.pi), ("±pi", np.pi)):
+        arm = robots.from_urdf(_ur_like_urdf(lim), "tool0", name=f"ur-like {label}")
+        rng = np.random.default_rng(0)
+        Tu = arm.pose(arm.random_joints(rng, n_multi))
+        print(f"== {arm.name} ==")
+        num_solutions_row(arm, Tu, 1e-5, args.rounds, branches=True)
     arm = robots.make("yumi-left")
     problem = fofly.make("YuMiIK")
     fs, ts = [], []

@@ -13,8 +13,8 @@ import numpy as np
 
 from ._backend import Backend
 from .engine import Job, Outcome
-from .lm import MU_MAX, LMState, Solver, stalled, wrap_turn
-from .sampling import lattice_points, start_box, start_points
+from .lm import MU_MAX, LMState, Solver, clip_bounds, stalled, wrap_turn
+from .sampling import branch_flips, flip_start, lattice_points, start_box, start_points
 from .selection import CONVERGED, FAILED, PENDING, full_turn_joints, select
 
 __all__ = ["run_array"]
@@ -43,6 +43,10 @@ def run_array(job: Job, bk: Backend) -> Outcome:
         return Outcome(none, z, none[:, 0].copy(), z, z.copy(), z.copy(), True, np.zeros(K, bool))
     # several solutions: lattice restarts, full-turn joints drawn over their box and wrapping
     full = full_turn_joints(robot) if S > 1 else None
+    # flipped starts of the solutions found (6-joint arms): a target's attempts then run one
+    # after another, each start chosen from the attempts before it (as the numba engine's)
+    flips = branch_flips(n, S, job.mask is None or job.mask.full)
+    used = np.zeros(K, np.int64)  # flipped starts run, per target
     T34 = np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0))
     solver = Solver(robot, T34, bk, job.mask, wrap=full)
     status = np.zeros((K, A), np.int8)
@@ -59,6 +63,7 @@ def run_array(job: Job, bk: Backend) -> Outcome:
     joints = cont if job.circular is None else np.asarray(job.circular, dtype=bool)
     circ = joints if joints.any() else None
     lo_s, hi_s = start_box(robot, job.circular, S)
+    clo, chi = clip_bounds(robot)
     caps = job.caps()
     status[np.arange(A) >= caps[:, None]] = FAILED  # past a target's cap: never run
     spent = job.spent_before()
@@ -77,6 +82,8 @@ def run_array(job: Job, bk: Backend) -> Outcome:
         n_open = max(1, int(np.count_nonzero(~settled)))
         cap = max(1, min(MAX_LANES, ROW_BUDGET // n_open))
         lanes = np.maximum(S, np.minimum(cap, np.maximum(FIRST_LANES, next_a)))
+        if flips:
+            lanes = np.ones(K, np.int64)
         want = np.where(settled, 0, np.minimum(lanes - running, caps - next_a))
         want[running > REFILL * lanes] = 0  # refill a target's lanes in bulk
         want = np.maximum(want, 0)
@@ -92,7 +99,21 @@ def run_array(job: Job, bk: Backend) -> Outcome:
         if isfix.any():
             q[isfix] = job.fixed[tg[isfix], at[isfix]]
         rnd = ~isfix
-        if rnd.any():
+        if rnd.any() and flips:  # one attempt per target: a flip of a solution, else lattice
+            rows = np.flatnonzero(rnd)
+            ch, cnt, _ = select(status[tg[rows]], res_q[tg[rows]], S, job.min_distance, circ)
+            c = used[tg[rows]]
+            flip = c < cnt * flips
+            for i in np.flatnonzero(flip):
+                src = res_q[tg[rows[i]], ch[i, c[i] // flips]]
+                q[rows[i]] = flip_start(src, int(c[i] % flips), clo, chi)
+            used[tg[rows[flip]]] += 1
+            lat = rows[~flip]
+            if lat.size:
+                assert full is not None  # flips only with several solutions
+                r = at[lat] - F - c[~flip]
+                q[lat] = lattice_points(job.streams, tg[lat], r, lo_s, hi_s, full)
+        elif rnd.any():
             if full is None:
                 q[rnd] = start_points(job.streams, tg[rnd], at[rnd] - F, lo_s, hi_s)
             else:

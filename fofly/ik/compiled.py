@@ -56,7 +56,7 @@ from .lm import (
     position_weight,
 )
 from .mask import parse_mask
-from .sampling import START_GROWTH, START_WIDTH, lattice_steps, start_box
+from .sampling import START_GROWTH, START_WIDTH, branch_flips, lattice_steps, start_box
 from .selection import PATIENCE, full_turn_joints
 
 __all__ = [
@@ -159,6 +159,25 @@ def lattice_point(s_key, restart, lo, hi, box, alpha, full, q):
         w = 1.0 if full[j] else width
         u = (1.0 - w) / 2.0 + w * u
         q[j] = lo[j] + (hi[j] - lo[j]) * u
+
+
+@jit(nogil=True)
+def _flip(src, c, lo, hi, q):
+    """Flipped start ``c`` of the solution ``src`` into ``q``: :func:`fofly.ik.sampling.
+    flip_start` (``lo`` / ``hi`` the projection box)."""
+    n = q.shape[0]
+    for i in range(n):
+        q[i] = src[i]
+    j = c + 1
+    q[j - 1] = q[j - 1] + math.pi
+    q[j] = -q[j]
+    q[j + 1] = q[j + 1] + math.pi
+    for i in range(n):
+        x = q[i]
+        if x > hi[i] and x - TWO_PI >= lo[i]:
+            q[i] = x - TWO_PI
+        elif x < lo[i] and x + TWO_PI <= hi[i]:
+            q[i] = x + TWO_PI
 
 
 @jit(nogil=True, inline="always")
@@ -423,7 +442,7 @@ def run_targets(
     bases, c0, axes, prism, lo, hi, clo, chi, cont, w_pos, targets, keys, index, fixed,
     restarts, num, min_distance, pos_tol, rot_tol, max_iter, box, consts,
     next_a, count, chosen, best_q, best_E, iters, evals, settled, k0, k1, cap, spent,
-    timeout, expired, remaining, circ, mk, last_new, patience, alpha, full, wrap,
+    timeout, expired, remaining, circ, mk, last_new, patience, alpha, full, wrap, flips, used,
 ):  # fmt: skip
     """Run targets ``k0 .. k1 - 1`` until they are settled or ``remaining`` seconds are spent
     (state in place; returns the first target not yet settled, ``k1`` when all are).
@@ -434,7 +453,10 @@ def run_targets(
     (:func:`fofly.ik.selection.circular_joints`); ``mk`` the mask (:func:`_evaluate`).
     With ``num > 1`` the restarts are :func:`lattice_point`'s (``alpha``, ``full``) and the
     ``wrap`` joints cross the ends of their ranges (:func:`_attempt`); with one solution
-    the restarts are :func:`start_point`'s (``wrap`` all False).
+    the restarts are :func:`start_point`'s (``wrap`` all False).  With ``flips > 0`` each
+    new solution queues that many flipped starts (:func:`_flip`), run before the next
+    lattice restart; ``used[k]`` counts those target ``k`` has run (so its lattice restart
+    index is its random attempts less ``used[k]``).
 
     ``targets`` (K, 3, 4) top rows; ``keys`` (K, 2) / ``index`` (K,) the sampling streams;
     ``fixed`` (K, F, n) the fixed first attempts; ``box`` = (START_WIDTH, START_GROWTH) of
@@ -474,7 +496,12 @@ def run_targets(
             if a < F:
                 q[:] = fixed[k, a]
             elif num > 1:
-                lattice_point(s_key, a - F, lo, hi, box, alpha, full, q)
+                c = used[k]
+                if c < count[k] * flips:  # a flip of a solution found: fofly.ik.sampling
+                    used[k] += 1
+                    _flip(chosen[k, c // flips], c % flips, clo, chi, q)
+                else:
+                    lattice_point(s_key, a - F - c, lo, hi, box, alpha, full, q)
             else:
                 start_point(s_key, a - F, lo, hi, box, q)
             status, E, it = _attempt(
@@ -587,14 +614,14 @@ _BLOCKS: dict[tuple[int, int, int, float], tuple[np.ndarray, np.ndarray]] = {}
 
 def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
     """The kernel's per-target state, in three blocks: (next_a, count, iters, evals, last_new,
-    cap) int64, (chosen (K, S, n) NaN, best_q (K, n) NaN, best_E inf, spent ``spent0``)
+    cap, used) int64, (chosen (K, S, n) NaN, best_q (K, n) NaN, best_E inf, spent ``spent0``)
     float64, (settled, expired) bool; ``cap`` is left for the caller to fill.  The first two
     blocks are copies of templates kept for small batches."""
     key = (K, S, n, spent0)
     m, nK = K * S * n, K * n
     hit = _BLOCKS.get(key)
     if hit is None:
-        ints = np.zeros((6, K), np.int64)
+        ints = np.zeros((7, K), np.int64)
         ints[4].fill(-1)  # last_new: the attempt of each target's latest solution
         floats = np.empty(m + nK + 2 * K)
         floats[: m + nK].fill(np.nan)
@@ -609,7 +636,8 @@ def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
         ints, floats = hit[0].copy(), hit[1].copy()
     flags = np.zeros((2, K), np.bool_)
     return (
-        ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], floats[:m].reshape(K, S, n),
+        ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], ints[6],
+        floats[:m].reshape(K, S, n),
         floats[m : m + nK].reshape(K, n), floats[m + nK : m + nK + K], floats[m + nK + K :],
         flags[0], flags[1],
     )  # fmt: skip
@@ -618,6 +646,7 @@ def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
 def _drive(
     args: tuple[Any, ...], K: int, cap: Any, spent: Any, timeout: float, expired: Any,
     circ: Any, mk: Any, last_new: Any, deadline: float | None, search: tuple[Any, ...],
+    flips: int, used: Any,
 ) -> bool:  # fmt: skip
     """Call the kernel until every target is settled (True: the deadline stopped it first).
 
@@ -633,7 +662,7 @@ def _drive(
                 return True
         k0 = call(
             run_targets, *args, k0, K, cap, spent, timeout, expired, remaining, circ, mk,
-            last_new, PATIENCE, *search,
+            last_new, PATIENCE, *search, flips, used,
         )  # fmt: skip
     return False
 
@@ -655,9 +684,21 @@ def run_compiled(job: Job) -> Outcome:
     keys = np.array(st.keys, np.uint64, order="C")
     index = np.array(st.index, np.uint64, order="C")
     fixed = np.array(job.fixed, np.float64, order="C")
-    next_a, count, iters, evals, last_new, cap, chosen, best_q, best_E, spent, settled, expired = (
-        _state(K, S, n, job.spent)
-    )
+    (
+        next_a,
+        count,
+        iters,
+        evals,
+        last_new,
+        cap,
+        used,
+        chosen,
+        best_q,
+        best_E,
+        spent,
+        settled,
+        expired,
+    ) = _state(K, S, n, job.spent)
     if job.cap is None:
         cap.fill(job.attempts)
     else:
@@ -668,9 +709,12 @@ def run_compiled(job: Job) -> Outcome:
         job.rot_tol, job.max_iter, _BOX, _CONSTS, next_a, count, chosen, best_q, best_E,
         iters, evals, settled,
     )  # fmt: skip
+    mask = parse_mask(None) if job.mask is None else job.mask
+    flips = branch_flips(n, S, mask.full)
     timed_out = _drive(
-        args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline, search
-    )
+        args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline, search, flips,
+        used,
+    )  # fmt: skip
     return Outcome(
         chosen, count, best_q, iters, evals, next_a, timed_out or bool(expired.any()),
         expired=expired,
@@ -698,9 +742,21 @@ def run_one(
         hit = _SINGLE[robot] = (circular, *_kernel_chain(robot, 1, circular), np.zeros((1, 0, n)))
     _, chain, circ, search, fixed = hit
     mk = _mask_args(mask)
-    next_a, count, iters, evals, last_new, cap, chosen, best_q, best_E, spent, settled, expired = (
-        _state(1, 1, n, 0.0)
-    )
+    (
+        next_a,
+        count,
+        iters,
+        evals,
+        last_new,
+        cap,
+        used,
+        chosen,
+        best_q,
+        best_E,
+        spent,
+        settled,
+        expired,
+    ) = _state(1, 1, n, 0.0)
     cap[0] = attempts
     args = (
         *chain, np.array(T[:, :3, :], np.float64, order="C"), keys, index, fixed, restarts,
@@ -713,11 +769,13 @@ def run_one(
         while k0 < 1:
             k0 = call(
                 run_targets, *args, 0, 1, cap, spent, tmo, expired, YIELD_S, circ, mk,
-                last_new, PATIENCE, *search,
+                last_new, PATIENCE, *search, 0, used,
             )  # fmt: skip
         timed_out = False
     else:
-        timed_out = _drive(args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline, search)
+        timed_out = _drive(
+            args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline, search, 0, used
+        )
     if count[0] == 0:
         chosen[0, 0] = best_q[0]  # no solution: the best attempt, for a look
     M = np.empty((1, 4, 4))

@@ -29,6 +29,8 @@ __all__ = [
     "START_GROWTH",
     "START_WIDTH",
     "Streams",
+    "branch_flips",
+    "flip_start",
     "lattice_points",
     "lattice_steps",
     "start_box",
@@ -131,6 +133,35 @@ def lattice_points(
     width = np.where(np.asarray(full, bool), 1.0, width)
     u = (1.0 - width) / 2.0 + width * u
     return lo + (hi - lo) * u
+
+
+def branch_flips(n: int, num_solutions: int, full_pose: bool) -> int:
+    """How many flipped starts each new solution queues (:func:`flip_start`): ``n - 2`` for a
+    search of several solutions of the whole pose on a 6-joint arm, whose branches are
+    isolated points (a redundant arm's, or a partial pose's, solutions form families that
+    restarts meet anyway), else 0."""
+    return n - 2 if num_solutions > 1 and n == 6 and full_pose else 0
+
+
+def flip_start(q: np.ndarray, c: int, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Flipped start ``c`` (``0 .. n - 3``) of a solution ``q`` (n,): joint ``j = c + 1``
+    negated and its two neighbours turned by pi, the identity ``R_a(x) R_b(y) R_a(z) =
+    R_a(x + pi) R_b(-y) R_a(z + pi)`` of three axes in a row (exact for a spherical wrist's
+    flip, a start next to another branch otherwise); each joint then moved by a whole turn
+    into ``[lower, upper]`` where that fits (the attempt projects the rest).
+
+    With several solutions asked for on a 6-joint arm, each new solution queues its ``n - 2``
+    flips (:func:`branch_flips`), tried before the next lattice restart: a branch next to
+    a found one is reached in a few iterations instead of waiting for a restart in its
+    basin."""
+    x = np.array(q, np.float64)
+    j = c + 1
+    x[j - 1] = x[j - 1] + np.pi
+    x[j] = -x[j]
+    x[j + 1] = x[j + 1] + np.pi
+    lo, hi = np.asarray(lower, np.float64), np.asarray(upper, np.float64)
+    down, up = x - 2.0 * np.pi, x + 2.0 * np.pi
+    return np.where((x > hi) & (down >= lo), down, np.where((x < lo) & (up <= hi), up, x))
 
 
 def start_box(robot: Any, circular: Any, num_solutions: int) -> tuple[np.ndarray, np.ndarray]:

@@ -145,3 +145,7 @@ REP103_URDF = (
 #: The UR5-like arm with the real UR range: every joint revolute within ±2 pi (so every joint
 #: has 2 pi twins inside its limits).
 TWO_PI_URDF = _ur_like(["revolute"] * 6, [(-6.283185307179586, 6.283185307179586)] * 6)
+
+#: The same UR5-like arm with ±pi limits: each joint's range is exactly one turn (its two
+#: ends are one angle).
+PI_URDF = _ur_like(["revolute"] * 6, [(-3.141592653589793, 3.141592653589793)] * 6)
