@@ -14,7 +14,14 @@ import numpy as np
 from ._backend import Backend
 from .engine import Job, Outcome
 from .lm import MU_MAX, LMState, Solver, clip_bounds, stalled, wrap_turn
-from .sampling import branch_flips, flip_start, lattice_points, start_box, start_points
+from .sampling import (
+    START_WIDTH,
+    branch_flips,
+    flip_start,
+    lattice_points,
+    start_box,
+    start_points,
+)
 from .selection import CONVERGED, FAILED, PENDING, full_turn_joints, select
 
 __all__ = ["run_array"]
@@ -115,7 +122,8 @@ def run_array(job: Job, bk: Backend) -> Outcome:
                 q[lat] = lattice_points(job.streams, tg[lat], r, lo_s, hi_s, full)
         elif rnd.any():
             if full is None:
-                q[rnd] = start_points(job.streams, tg[rnd], at[rnd] - F, lo_s, hi_s)
+                w0 = START_WIDTH if job.start_width is None else job.start_width
+                q[rnd] = start_points(job.streams, tg[rnd], at[rnd] - F, lo_s, hi_s, w0)
             else:
                 q[rnd] = lattice_points(job.streams, tg[rnd], at[rnd] - F, lo_s, hi_s, full)
         evals[:] += np.bincount(tg, minlength=K)

@@ -56,6 +56,7 @@ from .lm import (
     position_weight,
 )
 from .mask import parse_mask
+from .probe import PROBE_AFTER, PROBE_ATTEMPTS, PROBE_WIDTH, probe_mask
 from .sampling import START_GROWTH, START_WIDTH, branch_flips, lattice_steps, start_box
 from .selection import PATIENCE, full_turn_joints
 
@@ -438,11 +439,33 @@ def _wrap(q, cont):
 
 
 @jit(nogil=True)
+def _probe(
+    bases, c0, axes, prism, clo, chi, w_pos, T, q, pos_tol, rot_tol, max_iter, consts, ws,
+    probe, s_key, k, iters, evals,
+):  # fmt: skip
+    """The position probe of target ``k`` (:mod:`fofly.ik.probe`): True at its first
+    position-only attempt that converges, False when all ``probe[1]`` fail."""
+    _, attempts, box, plo, phi, nowrap, pmk = probe
+    for p in range(attempts):
+        start_point(s_key, p, plo, phi, box, q)
+        status, _, it = _attempt(
+            bases, c0, axes, prism, clo, chi, w_pos, T, q, pos_tol, rot_tol, max_iter, consts,
+            ws, pmk, nowrap,
+        )  # fmt: skip
+        iters[k] += it
+        evals[k] += it + 1
+        if status == CONVERGED:
+            return True
+    return False
+
+
+@jit(nogil=True)
 def run_targets(
     bases, c0, axes, prism, lo, hi, clo, chi, cont, w_pos, targets, keys, index, fixed,
     restarts, num, min_distance, pos_tol, rot_tol, max_iter, box, consts,
     next_a, count, chosen, best_q, best_E, iters, evals, settled, k0, k1, cap, spent,
     timeout, expired, remaining, circ, mk, last_new, patience, alpha, full, wrap, flips, used,
+    probe, gave_up,
 ):  # fmt: skip
     """Run targets ``k0 .. k1 - 1`` until they are settled or ``remaining`` seconds are spent
     (state in place; returns the first target not yet settled, ``k1`` when all are).
@@ -457,6 +480,12 @@ def run_targets(
     new solution queues that many flipped starts (:func:`_flip`), run before the next
     lattice restart; ``used[k]`` counts those target ``k`` has run (so its lattice restart
     index is its random attempts less ``used[k]``).
+
+    ``probe`` = (after, attempts, box, lo, hi, nowrap, mask) of :mod:`fofly.ik.probe`
+    (``after`` 0: none): once a target's first ``after`` attempts have all failed (and it
+    may start more), it runs up to ``attempts`` position-only attempts (``mask``) from
+    restarts ``0, 1, ...`` of its stream in the box ``lo`` / ``hi`` (``box`` the growing
+    box's constants); if none converges it is settled unsolved (``gave_up[k]``).
 
     ``targets`` (K, 3, 4) top rows; ``keys`` (K, 2) / ``index`` (K,) the sampling streams;
     ``fixed`` (K, F, n) the fixed first attempts; ``box`` = (START_WIDTH, START_GROWTH) of
@@ -535,6 +564,14 @@ def run_targets(
                         break
             if num > 1 and count[k] >= 1 and a - last_new[k] >= max(patience, last_new[k] + 1):
                 break  # no new solution for a while: fofly.ik.selection.PATIENCE
+            if a == probe[0] - 1 and count[k] == 0 and cap[k] > probe[0]:
+                passed = _probe(
+                    bases, c0, axes, prism, clo, chi, w_pos, targets[k], q, pos_tol, rot_tol,
+                    max_iter, consts, ws, probe, s_key, k, iters, evals,
+                )  # fmt: skip
+                if not passed:
+                    gave_up[k] = True
+                    break  # the position is out of reach: fofly.ik.probe
         spent[k] += _clock() - t0
         settled[k] = True
     return k1
@@ -594,6 +631,31 @@ def _kernel_chain(
     return hit
 
 
+_PROBES: weakref.WeakKeyDictionary[Any, dict[Any, tuple[Any, ...]]] = weakref.WeakKeyDictionary()
+
+
+def _probe_args(robot: Any, circular: Any, mask: Any) -> tuple[Any, ...]:
+    """The kernel's ``probe`` argument for a call's mask (None: no probe), built once per
+    robot, circular joints and mask (:mod:`fofly.ik.probe`)."""
+    per = _PROBES.get(robot)
+    if per is None:
+        per = _PROBES[robot] = {}
+    ckey = None if circular is None else np.asarray(circular, np.bool_).tobytes()
+    hit = per.get((ckey, mask))
+    if hit is None:
+        pm = None if mask is None else probe_mask(mask)
+        lo, hi = (np.array(b, np.float64, order="C") for b in start_box(robot, circular, 1))
+        hit = (
+            PROBE_AFTER if pm is not None else 0, PROBE_ATTEMPTS,
+            (PROBE_WIDTH, float(START_GROWTH)), lo, hi, np.zeros(robot.dof, np.bool_),
+            _mask_args(probe_mask(None)),
+        )  # fmt: skip
+        if len(per) >= 64:
+            per.clear()
+        per[(ckey, mask)] = hit
+    return hit
+
+
 def _mask_args(mask: Any) -> tuple[Any, ...]:
     """The kernel's ``mk`` argument for a :class:`fofly.ik.mask.Mask` (None: the whole pose)."""
     mask = parse_mask(None) if mask is None else mask
@@ -615,8 +677,8 @@ _BLOCKS: dict[tuple[int, int, int, float], tuple[np.ndarray, np.ndarray]] = {}
 def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
     """The kernel's per-target state, in three blocks: (next_a, count, iters, evals, last_new,
     cap, used) int64, (chosen (K, S, n) NaN, best_q (K, n) NaN, best_E inf, spent ``spent0``)
-    float64, (settled, expired) bool; ``cap`` is left for the caller to fill.  The first two
-    blocks are copies of templates kept for small batches."""
+    float64, (settled, expired, gave_up) bool; ``cap`` is left for the caller to fill.  The
+    first two blocks are copies of templates kept for small batches."""
     key = (K, S, n, spent0)
     m, nK = K * S * n, K * n
     hit = _BLOCKS.get(key)
@@ -634,21 +696,21 @@ def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
         ints, floats = ints.copy(), floats.copy()
     else:
         ints, floats = hit[0].copy(), hit[1].copy()
-    flags = np.zeros((2, K), np.bool_)
+    flags = np.zeros((3, K), np.bool_)
     return (
         ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], ints[6],
         floats[:m].reshape(K, S, n),
         floats[m : m + nK].reshape(K, n), floats[m + nK : m + nK + K], floats[m + nK + K :],
-        flags[0], flags[1],
+        flags[0], flags[1], flags[2],
     )  # fmt: skip
 
 
 def _drive(
     args: tuple[Any, ...], K: int, cap: Any, spent: Any, timeout: float, expired: Any,
-    circ: Any, mk: Any, last_new: Any, deadline: float | None, search: tuple[Any, ...],
-    flips: int, used: Any,
+    circ: Any, mk: Any, last_new: Any, deadline: float | None, tail: tuple[Any, ...],
 ) -> bool:  # fmt: skip
-    """Call the kernel until every target is settled (True: the deadline stopped it first).
+    """Call the kernel until every target is settled (True: the deadline stopped it first);
+    ``tail`` its last arguments (from ``alpha`` on).
 
     The kernel returns to Python at least every :data:`YIELD_S` seconds (a KeyboardInterrupt
     is raised then) and is called again where it stopped; no attempt starts after the
@@ -662,7 +724,7 @@ def _drive(
                 return True
         k0 = call(
             run_targets, *args, k0, K, cap, spent, timeout, expired, remaining, circ, mk,
-            last_new, PATIENCE, *search, flips, used,
+            last_new, PATIENCE, *tail,
         )  # fmt: skip
     return False
 
@@ -698,6 +760,7 @@ def run_compiled(job: Job) -> Outcome:
         spent,
         settled,
         expired,
+        gave_up,
     ) = _state(K, S, n, job.spent)
     if job.cap is None:
         cap.fill(job.attempts)
@@ -711,13 +774,14 @@ def run_compiled(job: Job) -> Outcome:
     )  # fmt: skip
     mask = parse_mask(None) if job.mask is None else job.mask
     flips = branch_flips(n, S, mask.full)
+    probe = _probe_args(robot, job.circular, mask if job.probe else None)
+    tail = (*search, flips, used, probe, gave_up)
     timed_out = _drive(
-        args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline, search, flips,
-        used,
-    )  # fmt: skip
+        args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline, tail
+    )
     return Outcome(
         chosen, count, best_q, iters, evals, next_a, timed_out or bool(expired.any()),
-        expired=expired,
+        expired=expired, given_up=gave_up,
     )  # fmt: skip
 
 
@@ -729,13 +793,14 @@ _SINGLE: weakref.WeakKeyDictionary[Any, tuple[Any, ...]] = weakref.WeakKeyDictio
 def run_one(
     robot: Any, T: np.ndarray, keys: np.ndarray, index: np.ndarray, restarts: int,
     attempts: int, min_distance: float, pos_tol: float, rot_tol: float, max_iter: int,
-    mask: Any, circular: Any, deadline: float | None, timeout: float | None,
+    mask: Any, circular: Any, deadline: float | None, timeout: float | None, probe: bool = True,
 ) -> tuple[Outcome, np.ndarray]:  # fmt: skip
     """:func:`run_compiled` of one target (1, 4, 4) with one solution and no fixed attempt
     (the short path of :func:`fofly.ik.solve`), and the end pose (1, 4, 4) of its slot (the
     solution, else the best attempt; NaN when none started) from the FK kernel that
     :meth:`fofly.robots.Robot.pose` runs.  ``keys`` (1, 2) / ``index`` (1,) its stream
-    (C-contiguous, writable, read only here), ``attempts`` the attempts it may start."""
+    (C-contiguous, writable, read only here), ``attempts`` the attempts it may start,
+    ``probe`` whether the position probe may give it up (:mod:`fofly.ik.probe`)."""
     n = robot.dof
     hit = _SINGLE.get(robot)
     if hit is None or hit[0] is not circular:
@@ -756,6 +821,7 @@ def run_one(
         spent,
         settled,
         expired,
+        gave_up,
     ) = _state(1, 1, n, 0.0)
     cap[0] = attempts
     args = (
@@ -764,18 +830,17 @@ def run_one(
         best_q, best_E, iters, evals, settled,
     )  # fmt: skip
     tmo = math.inf if timeout is None else timeout
+    tail = (*search, 0, used, _probe_args(robot, circular, mask if probe else None), gave_up)
     if deadline is None:  # _drive without a deadline
         k0 = 0
         while k0 < 1:
             k0 = call(
                 run_targets, *args, 0, 1, cap, spent, tmo, expired, YIELD_S, circ, mk,
-                last_new, PATIENCE, *search, 0, used,
+                last_new, PATIENCE, *tail,
             )  # fmt: skip
         timed_out = False
     else:
-        timed_out = _drive(
-            args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline, search, 0, used
-        )
+        timed_out = _drive(args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline, tail)
     if count[0] == 0:
         chosen[0, 0] = best_q[0]  # no solution: the best attempt, for a look
     M = np.empty((1, 4, 4))
@@ -783,6 +848,6 @@ def run_one(
         call(pose_rows, chain[0], chain[3], chosen.reshape(1, n), M)
     out = Outcome(
         chosen, count, best_q, iters, evals, next_a, timed_out or bool(expired[0]),
-        expired=expired,
+        expired=expired, given_up=gave_up,
     )  # fmt: skip
     return out, M

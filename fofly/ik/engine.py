@@ -47,6 +47,8 @@ class Job:
     timeout: float | None = None  # seconds one target may spend, or None
     cap: np.ndarray | None = None  # (K,) attempts allowed per target (<= attempts), or None
     spent: float = 0.0  # seconds each target has spent before the engine starts
+    probe: bool = False  # the position probe may give a target up (fofly.ik.probe)
+    start_width: float | None = None  # the first restart's share of the box (None: the default)
 
     def caps(self) -> np.ndarray:
         """``(K,)`` int64: the attempts each target may start."""
@@ -81,6 +83,7 @@ class Outcome:
     attempts: np.ndarray  # (K,): attempts started
     timed_out: bool  # the deadline stopped the search, or a target's timeout expired
     expired: np.ndarray | None = None  # (K,) bool: the target's timeout stopped it
+    given_up: np.ndarray | None = None  # (K,) bool: the position probe gave it up
 
 
 def have_numba() -> bool:

@@ -330,7 +330,7 @@ _RUN_ONE: list[Any] = []  # fofly.ik.compiled.run_one, once imported
 def _solve_one(
     robot: Any, targets: np.ndarray, pos_tol: Any, rot_tol: Any, max_iter: Any, restarts: Any,
     min_distance: Any, mask: Any, tolerances: Any, time_limit: Any, timeout: Any, seed: Any,
-    t_start: float,
+    t_start: float, probe: bool,
 ) -> IKResult:  # fmt: skip
     """:func:`solve` of one numpy target with one solution, no ``x0``, ``nearest`` or global
     stage, on the numba engine: the same checks in the same order, the same job and the same
@@ -369,7 +369,7 @@ def _solve_one(
         _RUN_ONE.append(run_one)
     out, M = _RUN_ONE[0](
         robot, T, keys, index, restarts, attempts, min_distance, pos_tol, rot_tol, max_iter,
-        mk, c.circ, deadline, timeout,
+        mk, c.circ, deadline, timeout, probe,
     )  # fmt: skip
     joints = out.solutions
     if math.isnan(joints.item(0)):  # no attempt started (a time budget spent first)
@@ -397,6 +397,15 @@ def _solve_one(
             joint_names=robot.joint_names,
         )
     )  # fmt: skip
+
+
+def _probe_flag(value: Any) -> bool:
+    """``position_probe`` checked: a bool."""
+    if value is True or value is False:
+        return value
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise ArgumentTypeError(f"position_probe must be a bool, got {value!r}")
 
 
 def _bounded_int(name: str, value: Any, minimum: int, maximum: int) -> int:
@@ -457,9 +466,16 @@ def _run(job: Job, engine: str, torch_device: Any) -> Outcome:
         from .compiled import run_compiled
 
         return run_compiled(job)
-    from .array import run_array
+    from .probe import run_probed
 
     bk = backend_for(torch_device)
+    return run_probed(job, lambda j: _run_array(j, bk))
+
+
+def _run_array(job: Job, bk: Any) -> Outcome:
+    """The array engine on ``job``, in chunks of at most :data:`CHUNK_BYTES` of records."""
+    from .array import run_array
+
     K, n = job.num_targets, job.robot.dof
     per_target = job.attempts * (n + 2) * 8  # the attempt records of one target
     chunk = max(1, min(K, CHUNK_BYTES // per_target))
@@ -505,6 +521,7 @@ def solve(
     global_options: dict[str, Any] | None = None,
     time_limit: float | None = None,
     timeout: float | None = None,
+    position_probe: bool = True,
     seed: Seed = None,
     engine: str = "auto",
 ) -> IKResult:
@@ -589,6 +606,14 @@ def solve(
         A target whose position lies beyond the chain's reach (:func:`reach_bound` plus
         ``pos_tol``) gets one attempt whatever the budgets (it is reported unsolved, with
         that attempt's errors).
+    position_probe:
+        Give up early on a target whose position the arm cannot reach (default True;
+        :mod:`fofly.ik.probe`): once its first 2 attempts have failed it runs up to 12
+        position-only attempts, and if none reaches ``pos_tol`` it is reported unsolved
+        with its best attempt instead of spending its restarts.  A reachable position
+        passes (and the target's search goes on unchanged); a reachable position with an
+        orientation out of reach is not caught (give it a ``timeout``).  Applies when every
+        position axis counts (no ``tolerances``) and some of the orientation does.
     seed:
         None, an int, a ``SeedSequence`` or a ``Generator`` (target ``k`` draws from stream
         ``k`` of it), or a sequence of K of them (target ``k`` from ``seed[k]``, as target 0
@@ -635,7 +660,7 @@ def solve(
     ):  # one numpy target, one solution, compiled: the short path (the same answer)
         return _solve_one(
             robot, targets, pos_tol, rot_tol, max_iter, restarts, min_distance, mask,
-            tolerances, time_limit, timeout, seed, t_start,
+            tolerances, time_limit, timeout, seed, t_start, _probe_flag(position_probe),
         )  # fmt: skip
     robot = _robot(robot)
     numpy_in = type(targets) is np.ndarray
@@ -709,7 +734,7 @@ def solve(
         robot=robot, targets=T, fixed=fixed_q, restarts=restarts, num_solutions=P,
         min_distance=min_distance, pos_tol=pos_tol, rot_tol=rot_tol, max_iter=max_iter,
         streams=st, deadline=deadline, timeout=timeout, spent=spent, cap=cap,
-        mask=mk, circular=circ,
+        mask=mk, circular=circ, probe=_probe_flag(position_probe),
     )  # fmt: skip
     out = _run(job, engine_name, torch_device)
     count = out.count

@@ -1,0 +1,122 @@
+"""The position probe: a target inside the reach bound whose position the arm cannot reach
+is given up early instead of spending its whole restart budget.
+
+After a target's first :data:`PROBE_AFTER` attempts have all failed, it runs up to
+:data:`PROBE_ATTEMPTS` position-only attempts (mask ``"position"``: 3 constraints on 6-7
+joints, a much easier problem than the whole pose) from restarts drawn over all of its
+limits (:data:`PROBE_WIDTH`; restart ``p`` of the target's own stream,
+:func:`fofly.ik.sampling.start_points`).  The first that meets ``pos_tol`` ends the probe
+and the target goes on exactly as without it; if none does, the position is taken to be
+out of the workspace (inside the arm's body, or beyond what the joint ranges reach) and the
+target is reported unsolved with its best attempt.  A target whose orientation alone is out
+of reach passes the probe and keeps its budget (``timeout=`` caps it).
+
+Measured (the numba engine's attempt sequences, 300 targets per arm and set): a reachable
+position needs at most 4 (KUKA iiwa 14, Panda), 6 (a UR5-like arm) or 9 (YuMi) such attempts,
+near the limits as uniformly; positions of the reach ball that 3,000 position-only restarts
+do not reach fail every one.  ``solve(..., position_probe=False)`` turns it off.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from .engine import Job, Outcome
+from .mask import parse_mask
+from .sampling import Streams
+
+__all__ = ["PROBE_AFTER", "PROBE_ATTEMPTS", "PROBE_WIDTH", "probe_mask", "run_probed"]
+
+#: Full-pose attempts that must all fail before the probe runs.
+PROBE_AFTER = 2
+#: Position-only attempts of the probe (a reachable position needed at most 9, above).
+PROBE_ATTEMPTS = 12
+#: The probe's restarts are drawn over this share of every joint's range from the first one.
+PROBE_WIDTH = 1.0
+
+_POSITION = parse_mask("position")
+
+
+def probe_mask(mask: Any) -> Any:
+    """The probe's mask for a call's ``mask`` (a :class:`fofly.ik.mask.Mask`, None the whole
+    pose): ``"position"`` when the call counts every position axis without per-axis
+    tolerances and some of the orientation, else None (no probe: a position-only call is its
+    own probe; one that frees a position axis or bounds it has no position to test)."""
+    mk = parse_mask(None) if mask is None else mask
+    if mk.bounds is not None:
+        return None
+    counted = mk.counted
+    if not (counted[0] and counted[1] and counted[2]) or (not counted[3:].any() and mk.axis < 0):
+        return None
+    return _POSITION
+
+
+def _subset(job: Job, idx: np.ndarray, **changes: Any) -> Job:
+    """The targets ``idx`` of ``job`` (their own streams: the same attempts as in the whole)."""
+    st = job.streams
+    fields: dict[str, Any] = dict(
+        targets=job.targets[idx], fixed=job.fixed[idx],
+        streams=Streams(st.keys[idx], st.index[idx], st.entropy),
+        cap=None if job.cap is None else np.asarray(job.cap)[idx],
+    )  # fmt: skip
+    fields.update(changes)
+    return dataclasses.replace(job, **fields)
+
+
+def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
+    """``run(job)`` with the probe's decisions taken as the numba kernel takes them, for an
+    engine that runs a target's attempts side by side (the array engine): every target runs
+    its first :data:`PROBE_AFTER` attempts; those with no solution then and more attempts
+    allowed run the probe (a position-only job of :data:`PROBE_ATTEMPTS` restarts over
+    :data:`PROBE_WIDTH` of the box); those that pass, and those whose search is not over,
+    run again from their first attempt (the same attempts: the same answer as a run that
+    went on), the others keep what they have.  The counters add up the three runs."""
+    pm = probe_mask(job.mask) if job.probe else None
+    caps = job.caps()
+    if pm is None or not (caps > PROBE_AFTER).any():
+        return run(job)
+    K, S = job.num_targets, job.num_solutions
+    first = run(dataclasses.replace(job, cap=np.minimum(caps, PROBE_AFTER), probe=False))
+    exp1 = np.zeros(K, bool) if first.expired is None else first.expired
+    late = job.deadline is not None and time.perf_counter() > job.deadline
+    if late:
+        return first
+    open_ = ~exp1 & (caps > PROBE_AFTER)
+    undecided = open_ & (first.count == 0)
+    iters, evals = first.iterations.copy(), first.fk_evaluations.copy()
+    gave = np.zeros(K, bool)
+    if undecided.any():
+        u = np.flatnonzero(undecided)
+        n = job.robot.dof
+        pj = _subset(
+            job, u, fixed=np.zeros((u.size, 0, n)), restarts=PROBE_ATTEMPTS, num_solutions=1,
+            mask=pm, cap=None, timeout=None, probe=False, start_width=PROBE_WIDTH,
+        )  # fmt: skip
+        po = run(pj)
+        iters[u] += po.iterations
+        evals[u] += po.fk_evaluations
+        gave[u] = po.count == 0
+    again = open_ & ~gave & ((first.count < S) if S > 1 else (first.count == 0))
+    out = Outcome(
+        first.solutions, first.count, first.best, iters, evals, first.attempts,
+        first.timed_out, exp1.copy(), gave,
+    )  # fmt: skip
+    if again.any():
+        a = np.flatnonzero(again)
+        second = run(_subset(job, a, probe=False))
+        out.solutions[a] = second.solutions
+        out.count[a] = second.count
+        out.best[a] = second.best
+        out.attempts[a] = second.attempts
+        iters[a] += second.iterations
+        evals[a] += second.fk_evaluations
+        assert out.expired is not None
+        if second.expired is not None:
+            out.expired[a] = second.expired
+        out.timed_out = out.timed_out or second.timed_out
+    return out
