@@ -55,7 +55,8 @@ def run_array(job: Job, bk: Backend) -> Outcome:
     flips = branch_flips(n, S, job.mask is None or job.mask.full)
     used = np.zeros(K, np.int64)  # flipped starts run, per target
     T34 = np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0))
-    solver = Solver(robot, T34, bk, job.mask, wrap=full)
+    wrap = full if full is not None or not job.wrap else full_turn_joints(robot)
+    solver = Solver(robot, T34, bk, job.mask, wrap=wrap)
     status = np.zeros((K, A), np.int8)
     res_q = np.zeros((K, A, n))
     res_E = np.full((K, A), np.inf)

@@ -56,7 +56,7 @@ from .lm import (
     position_weight,
 )
 from .mask import parse_mask
-from .probe import PROBE_AFTER, PROBE_ATTEMPTS, PROBE_WIDTH, probe_mask
+from .probe import PROBE_AFTER, PROBE_WIDTH, probe_mask
 from .sampling import START_GROWTH, START_WIDTH, branch_flips, lattice_steps, start_box
 from .selection import PATIENCE, full_turn_joints
 
@@ -445,12 +445,12 @@ def _probe(
 ):  # fmt: skip
     """The position probe of target ``k`` (:mod:`fofly.ik.probe`): True at its first
     position-only attempt that converges, False when all ``probe[1]`` fail."""
-    _, attempts, box, plo, phi, nowrap, pmk = probe
+    _, attempts, box, plo, phi, wrap, pmk = probe
     for p in range(attempts):
         start_point(s_key, p, plo, phi, box, q)
         status, _, it = _attempt(
             bases, c0, axes, prism, clo, chi, w_pos, T, q, pos_tol, rot_tol, max_iter, consts,
-            ws, pmk, nowrap,
+            ws, pmk, wrap,
         )  # fmt: skip
         iters[k] += it
         evals[k] += it + 1
@@ -481,7 +481,7 @@ def run_targets(
     lattice restart; ``used[k]`` counts those target ``k`` has run (so its lattice restart
     index is its random attempts less ``used[k]``).
 
-    ``probe`` = (after, attempts, box, lo, hi, nowrap, mask) of :mod:`fofly.ik.probe`
+    ``probe`` = (after, attempts, box, lo, hi, wrap, mask) of :mod:`fofly.ik.probe`
     (``after`` 0: none): once a target's first ``after`` attempts have all failed (and it
     may start more), it runs up to ``attempts`` position-only attempts (``mask``) from
     restarts ``0, 1, ...`` of its stream in the box ``lo`` / ``hi`` (``box`` the growing
@@ -634,25 +634,27 @@ def _kernel_chain(
 _PROBES: weakref.WeakKeyDictionary[Any, dict[Any, tuple[Any, ...]]] = weakref.WeakKeyDictionary()
 
 
-def _probe_args(robot: Any, circular: Any, mask: Any) -> tuple[Any, ...]:
-    """The kernel's ``probe`` argument for a call's mask (None: no probe), built once per
-    robot, circular joints and mask (:mod:`fofly.ik.probe`)."""
+def _probe_args(robot: Any, circular: Any, mask: Any, attempts: int) -> tuple[Any, ...]:
+    """The kernel's ``probe`` argument for a call's mask (None: no probe) and the probe's
+    ``attempts``, built once per robot, circular joints, mask and attempts
+    (:mod:`fofly.ik.probe`)."""
     per = _PROBES.get(robot)
     if per is None:
         per = _PROBES[robot] = {}
     ckey = None if circular is None else np.asarray(circular, np.bool_).tobytes()
-    hit = per.get((ckey, mask))
+    hit = per.get((ckey, mask, attempts))
     if hit is None:
         pm = None if mask is None else probe_mask(mask)
         lo, hi = (np.array(b, np.float64, order="C") for b in start_box(robot, circular, 1))
         hit = (
-            PROBE_AFTER if pm is not None else 0, PROBE_ATTEMPTS,
-            (PROBE_WIDTH, float(START_GROWTH)), lo, hi, np.zeros(robot.dof, np.bool_),
+            PROBE_AFTER if pm is not None and attempts > 0 else 0, attempts,
+            (PROBE_WIDTH, float(START_GROWTH)), lo, hi,
+            np.array(full_turn_joints(robot), np.bool_, order="C"),
             _mask_args(probe_mask(None)),
         )  # fmt: skip
         if len(per) >= 64:
             per.clear()
-        per[(ckey, mask)] = hit
+        per[(ckey, mask, attempts)] = hit
     return hit
 
 
@@ -774,7 +776,7 @@ def run_compiled(job: Job) -> Outcome:
     )  # fmt: skip
     mask = parse_mask(None) if job.mask is None else job.mask
     flips = branch_flips(n, S, mask.full)
-    probe = _probe_args(robot, job.circular, mask if job.probe else None)
+    probe = _probe_args(robot, job.circular, mask if job.probe else None, job.probe)
     tail = (*search, flips, used, probe, gave_up)
     timed_out = _drive(
         args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline, tail
@@ -793,14 +795,14 @@ _SINGLE: weakref.WeakKeyDictionary[Any, tuple[Any, ...]] = weakref.WeakKeyDictio
 def run_one(
     robot: Any, T: np.ndarray, keys: np.ndarray, index: np.ndarray, restarts: int,
     attempts: int, min_distance: float, pos_tol: float, rot_tol: float, max_iter: int,
-    mask: Any, circular: Any, deadline: float | None, timeout: float | None, probe: bool = True,
+    mask: Any, circular: Any, deadline: float | None, timeout: float | None, probe: int = 0,
 ) -> tuple[Outcome, np.ndarray]:  # fmt: skip
     """:func:`run_compiled` of one target (1, 4, 4) with one solution and no fixed attempt
     (the short path of :func:`fofly.ik.solve`), and the end pose (1, 4, 4) of its slot (the
     solution, else the best attempt; NaN when none started) from the FK kernel that
     :meth:`fofly.robots.Robot.pose` runs.  ``keys`` (1, 2) / ``index`` (1,) its stream
     (C-contiguous, writable, read only here), ``attempts`` the attempts it may start,
-    ``probe`` whether the position probe may give it up (:mod:`fofly.ik.probe`)."""
+    ``probe`` the position probe's attempts (0: none, :mod:`fofly.ik.probe`)."""
     n = robot.dof
     hit = _SINGLE.get(robot)
     if hit is None or hit[0] is not circular:
@@ -830,7 +832,7 @@ def run_one(
         best_q, best_E, iters, evals, settled,
     )  # fmt: skip
     tmo = math.inf if timeout is None else timeout
-    tail = (*search, 0, used, _probe_args(robot, circular, mask if probe else None), gave_up)
+    tail = (*search, 0, used, _probe_args(robot, circular, mask if probe else None, probe), gave_up)
     if deadline is None:  # _drive without a deadline
         k0 = 0
         while k0 < 1:

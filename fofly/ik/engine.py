@@ -47,8 +47,9 @@ class Job:
     timeout: float | None = None  # seconds one target may spend, or None
     cap: np.ndarray | None = None  # (K,) attempts allowed per target (<= attempts), or None
     spent: float = 0.0  # seconds each target has spent before the engine starts
-    probe: bool = False  # the position probe may give a target up (fofly.ik.probe)
+    probe: int = 0  # the position probe's attempts (0: none; fofly.ik.probe)
     start_width: float | None = None  # the first restart's share of the box (None: the default)
+    wrap: bool = False  # full-turn joints wrap with one solution too (the probe's attempts)
 
     def caps(self) -> np.ndarray:
         """``(K,)`` int64: the attempts each target may start."""

@@ -5,16 +5,19 @@ After a target's first :data:`PROBE_AFTER` attempts have all failed, it runs up 
 :data:`PROBE_ATTEMPTS` position-only attempts (mask ``"position"``: 3 constraints on 6-7
 joints, a much easier problem than the whole pose) from restarts drawn over all of its
 limits (:data:`PROBE_WIDTH`; restart ``p`` of the target's own stream,
-:func:`fofly.ik.sampling.start_points`).  The first that meets ``pos_tol`` ends the probe
-and the target goes on exactly as without it; if none does, the position is taken to be
-out of the workspace (inside the arm's body, or beyond what the joint ranges reach) and the
-target is reported unsolved with its best attempt.  A target whose orientation alone is out
-of reach passes the probe and keeps its budget (``timeout=`` caps it).
+:func:`fofly.ik.sampling.start_points`), its full-turn joints wrapping across their ends
+(:func:`fofly.ik.selection.full_turn_joints`).  The first that meets ``pos_tol`` ends the
+probe and the target goes on exactly as without it; if none does, the position is taken to
+be out of the workspace (inside the arm's body, or beyond what the joint ranges reach) and
+the target is reported unsolved with its best attempt.  A target whose orientation alone is
+out of reach passes the probe and keeps its budget (``timeout=`` caps it).
 
-Measured (the numba engine's attempt sequences, 300 targets per arm and set): a reachable
-position needs at most 4 (KUKA iiwa 14, Panda), 6 (a UR5-like arm) or 9 (YuMi) such attempts,
-near the limits as uniformly; positions of the reach ball that 3,000 position-only restarts
-do not reach fail every one.  ``solve(..., position_probe=False)`` turns it off.
+Measured on 1,000 near-limit and 1,000 uniform reachable targets per arm (the probe's own
+attempt sequences): a reachable position needed at most 3 such attempts on the KUKA iiwa 14,
+4 on the Panda, 6 on the UR5-like arms and 13 on YuMi (20 without the wrapping); positions
+of the reach ball that 3,000 position-only restarts do not reach fail all of them.
+``solve(..., position_probe=False)`` turns the probe off, ``position_probe=P`` sets its
+attempts (fewer: cheaper unreachable targets, at the risk of giving up a reachable one).
 """
 
 from __future__ import annotations
@@ -35,7 +38,7 @@ __all__ = ["PROBE_AFTER", "PROBE_ATTEMPTS", "PROBE_WIDTH", "probe_mask", "run_pr
 #: Full-pose attempts that must all fail before the probe runs.
 PROBE_AFTER = 2
 #: Position-only attempts of the probe (a reachable position needed at most 9, above).
-PROBE_ATTEMPTS = 12
+PROBE_ATTEMPTS = 16
 #: The probe's restarts are drawn over this share of every joint's range from the first one.
 PROBE_WIDTH = 1.0
 
@@ -72,7 +75,7 @@ def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
     """``run(job)`` with the probe's decisions taken as the numba kernel takes them, for an
     engine that runs a target's attempts side by side (the array engine): every target runs
     its first :data:`PROBE_AFTER` attempts; those with no solution then and more attempts
-    allowed run the probe (a position-only job of :data:`PROBE_ATTEMPTS` restarts over
+    allowed run the probe (a position-only job of ``job.probe`` restarts over
     :data:`PROBE_WIDTH` of the box); those that pass, and those whose search is not over,
     run again from their first attempt (the same attempts: the same answer as a run that
     went on), the others keep what they have.  The counters add up the three runs."""
@@ -81,7 +84,7 @@ def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
     if pm is None or not (caps > PROBE_AFTER).any():
         return run(job)
     K, S = job.num_targets, job.num_solutions
-    first = run(dataclasses.replace(job, cap=np.minimum(caps, PROBE_AFTER), probe=False))
+    first = run(dataclasses.replace(job, cap=np.minimum(caps, PROBE_AFTER), probe=0))
     exp1 = np.zeros(K, bool) if first.expired is None else first.expired
     late = job.deadline is not None and time.perf_counter() > job.deadline
     if late:
@@ -94,8 +97,8 @@ def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
         u = np.flatnonzero(undecided)
         n = job.robot.dof
         pj = _subset(
-            job, u, fixed=np.zeros((u.size, 0, n)), restarts=PROBE_ATTEMPTS, num_solutions=1,
-            mask=pm, cap=None, timeout=None, probe=False, start_width=PROBE_WIDTH,
+            job, u, fixed=np.zeros((u.size, 0, n)), restarts=job.probe, num_solutions=1,
+            mask=pm, cap=None, timeout=None, probe=0, start_width=PROBE_WIDTH, wrap=True,
         )  # fmt: skip
         po = run(pj)
         iters[u] += po.iterations
@@ -108,7 +111,7 @@ def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
     )  # fmt: skip
     if again.any():
         a = np.flatnonzero(again)
-        second = run(_subset(job, a, probe=False))
+        second = run(_subset(job, a, probe=0))
         out.solutions[a] = second.solutions
         out.count[a] = second.count
         out.best[a] = second.best

@@ -21,6 +21,7 @@ from ._backend import backend_for
 from .engine import Job, Outcome, pick_engine
 from .lm import clip_bounds, wrap_turn
 from .mask import FULL_MASK, masked_errors, parse_mask, parse_tolerances
+from .probe import PROBE_ATTEMPTS
 from .result import IKResult
 from .sampling import Streams, streams
 from .selection import circular_joints, order_by_distance, turn_nearest
@@ -244,7 +245,7 @@ def _errors(
 def _settings(
     pos_tol: float, rot_tol: float, max_iter: int, restarts: int, S: int, min_distance: float,
     mk: Any, global_stage: Any, nfev_global: int, time_limit: Any, timeout: Any, st: Streams,
-    engine_name: str,
+    engine_name: str, probe: int,
 ) -> dict[str, Any]:  # fmt: skip
     """:attr:`IKResult.settings` of a call."""
     return {
@@ -259,6 +260,7 @@ def _settings(
         "global_fk_evaluations": nfev_global,
         "time_limit": time_limit,
         "timeout": timeout,
+        "position_probe": probe,
         "seed_entropy": st.entropy,
         "engine": engine_name,
     }
@@ -330,7 +332,7 @@ _RUN_ONE: list[Any] = []  # fofly.ik.compiled.run_one, once imported
 def _solve_one(
     robot: Any, targets: np.ndarray, pos_tol: Any, rot_tol: Any, max_iter: Any, restarts: Any,
     min_distance: Any, mask: Any, tolerances: Any, time_limit: Any, timeout: Any, seed: Any,
-    t_start: float, probe: bool,
+    t_start: float, probe: int,
 ) -> IKResult:  # fmt: skip
     """:func:`solve` of one numpy target with one solution, no ``x0``, ``nearest`` or global
     stage, on the numba engine: the same checks in the same order, the same job and the same
@@ -385,7 +387,7 @@ def _solve_one(
     n_sol = np.array([int(ok)], np.int_)
     settings = _settings(
         pos_tol, rot_tol, max_iter, restarts, 1, min_distance, mk, None, 0, time_limit, timeout,
-        st, "numba",
+        st, "numba", probe,
     )  # fmt: skip
     return IKResult._from_fields(
         dict(
@@ -399,13 +401,17 @@ def _solve_one(
     )  # fmt: skip
 
 
-def _probe_flag(value: Any) -> bool:
-    """``position_probe`` checked: a bool."""
-    if value is True or value is False:
-        return value
+def _probe_flag(value: Any) -> int:
+    """``position_probe`` checked: the probe's attempts (0: none)."""
+    if value is True:
+        return PROBE_ATTEMPTS
+    if value is False:
+        return 0
     if isinstance(value, (bool, np.bool_)):
-        return bool(value)
-    raise ArgumentTypeError(f"position_probe must be a bool, got {value!r}")
+        return PROBE_ATTEMPTS if value else 0
+    if isinstance(value, (int, np.integer)):
+        return _bounded_int("position_probe", value, 0, MAX_RESTARTS)
+    raise ArgumentTypeError(f"position_probe must be a bool or a number of attempts, got {value!r}")
 
 
 def _bounded_int(name: str, value: Any, minimum: int, maximum: int) -> int:
@@ -521,7 +527,7 @@ def solve(
     global_options: dict[str, Any] | None = None,
     time_limit: float | None = None,
     timeout: float | None = None,
-    position_probe: bool = True,
+    position_probe: bool | int = True,
     seed: Seed = None,
     engine: str = "auto",
 ) -> IKResult:
@@ -608,9 +614,10 @@ def solve(
         that attempt's errors).
     position_probe:
         Give up early on a target whose position the arm cannot reach (default True;
-        :mod:`fofly.ik.probe`): once its first 2 attempts have failed it runs up to 12
-        position-only attempts, and if none reaches ``pos_tol`` it is reported unsolved
-        with its best attempt instead of spending its restarts.  A reachable position
+        :mod:`fofly.ik.probe`): once its first 2 attempts have failed it runs up to 16
+        position-only attempts (an int: that many; False or 0: no probe), and if none
+        reaches ``pos_tol`` it is reported unsolved with its best attempt instead of
+        spending its restarts.  A reachable position
         passes (and the target's search goes on unchanged); a reachable position with an
         orientation out of reach is not caught (give it a ``timeout``).  Applies when every
         position axis counts (no ``tolerances``) and some of the orientation does.
@@ -772,7 +779,7 @@ def solve(
     success = n_sol > 0
     settings = _settings(
         pos_tol, rot_tol, max_iter, restarts, S, min_distance, mk, global_stage, nfev_global,
-        time_limit, timeout, st, engine_name,
+        time_limit, timeout, st, engine_name, job.probe,
     )  # fmt: skip
     arrays: dict[str, Any] = dict(joints=joints, position_error=pos, orientation_error=rot)
     if torch_device is not None:
