@@ -285,6 +285,52 @@ def num_solutions_row(arm, T, pos_tol, rounds, branches):
     print(line)
 
 
+def _unreachable_inside(arm, n, pos_tol, check_restarts):
+    """``n`` poses (random orientations) whose positions lie inside the reach bound
+    (:func:`fofly.ik.solver.reach_bound`) but that ``check_restarts`` position-only restarts
+    without the probe do not reach (inside the body, beyond what the joint ranges reach)."""
+    from fofly.ik.solver import reach_bound
+
+    R, rng, out = reach_bound(arm), np.random.default_rng(1), []
+    while sum(len(x) for x in out) < n:
+        P = rng.uniform(-R, R, (4 * n, 3))
+        P = P[np.linalg.norm(P, axis=1) < 0.97 * R]
+        C = arm.pose(arm.random_joints(rng, len(P)))
+        C[:, :3, 3] = P
+        chk = fofly.ik.solve(arm, C, mask="position", restarts=check_restarts, pos_tol=pos_tol,
+                             seed=9, position_probe=False)  # fmt: skip
+        out.append(C[~chk.success])
+    return np.concatenate(out)[:n]
+
+
+def unreachable_row(arm, T, hard, pos_tol, rounds, check_restarts):
+    """The position probe (:mod:`fofly.ik.probe`): the hard targets it gives up (that the
+    search without it solves), and the cost of the batch ``T`` with its last 10 % replaced
+    by positions out of the workspace inside the reach bound, against ``T`` itself (FK
+    evaluations, and the median wall time of ``rounds`` interleaved rounds), with the probe
+    and without it."""
+    on = fofly.ik.solve(arm, hard, pos_tol=pos_tol, seed=1)
+    off = fofly.ik.solve(arm, hard, pos_tol=pos_tol, seed=1, position_probe=False)
+    lost = int(np.sum(off.success & ~on.success))
+    m = max(1, len(T) // 10)
+    mixed = np.concatenate([T[: len(T) - m], _unreachable_inside(arm, m, pos_tol, check_restarts)])
+    runs = {"reachable": (T, True), "probe": (mixed, True), "no probe": (mixed, False)}
+    wall = {k: [] for k in runs}
+    fk = {}
+    for _ in range(max(1, rounds)):
+        for k, (TT, probe) in runs.items():
+            t = time.perf_counter()
+            r = fofly.ik.solve(arm, TT, pos_tol=pos_tol, seed=1, position_probe=probe)
+            wall[k].append(time.perf_counter() - t)
+            fk[k] = r.fk_evaluations.sum()
+    w0 = np.median(wall["reachable"])
+    print(f"unreachable 10% of {len(T)}: FK evaluations x{fk['probe'] / fk['reachable']:.2f}, "
+          f"wall x{np.median(wall['probe']) / w0:.2f} of the reachable batch with the "
+          f"position probe, x{fk['no probe'] / fk['reachable']:.2f} / "
+          f"x{np.median(wall['no probe']) / w0:.2f} without; hard targets given up "
+          f"{lost} of {int(off.success.sum())} solved")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a short run (fewer targets)")
@@ -298,9 +344,11 @@ def main() -> None:
     n_main, n_hard = (500, 100) if args.quick else (10_000, 1_000)
     n_lat, n_multi = (20, 20) if args.quick else (200, 200)
     n_seeds, global_options = 50, dict(pop_size=20, max_iter=30)
+    check_restarts = 3000  # position-only restarts that must all fail on an unreachable target
     if args.smoke:
         n_main, n_hard, n_lat, n_multi, n_seeds = SMOKE_SIZES
         args.pk_batch, args.rounds, global_options = SMOKE_PK_BATCH, 1, SMOKE_GLOBAL
+        check_restarts = 50
     n_pk = args.pk_targets or n_main
     print(f"targets {n_main} + hard {n_hard} per arm (seed 0); pk on the first {n_pk} "
           f"in batches of {args.pk_batch}; "
@@ -383,6 +431,7 @@ def main() -> None:
         if not have_rtb:
             print("  rtb latency skipped: roboticstoolbox-python is not installed")
         num_solutions_row(arm, T[:n_multi], tight[0], args.rounds, branches=False)
+        unreachable_row(arm, T[:n_multi], sets["hard"], tight[0], args.rounds, check_restarts)
     print("\nUR5-like arms written for the benchmark (6 joints, metres):")
     for label, lim in (("±2pi", 2 * np.pi), ("±pi", np.pi)):
         arm = robots.from_urdf(_ur_like_urdf(lim), "tool0", name=f"ur-like {label}")
@@ -390,6 +439,8 @@ def main() -> None:
         Tu = arm.pose(arm.random_joints(rng, n_multi))
         print(f"== {arm.name} ==")
         num_solutions_row(arm, Tu, 1e-5, args.rounds, branches=True)
+        Th = arm.pose(_hard_joints(arm, rng, n_hard))
+        unreachable_row(arm, Tu, Th, 1e-5, args.rounds, check_restarts)
     arm = robots.make("yumi-left")
     problem = fofly.make("YuMiIK")
     fs, ts = [], []

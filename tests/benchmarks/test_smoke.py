@@ -61,6 +61,7 @@ HEADLINES: dict[str, list[tuple[str, int]]] = {
         (r"^fofly one target, CPU time: median ([\d.]+) ms, p99 ([\d.]+) ms$", 3),
         (r"^num_solutions=8 on \d+: FK evaluations x([\d.]+), wall x([\d.]+) of one solution", 5),
         (r"^num_solutions=8 on \d+: .*; branches ([\d.]+) per target of ([\d.]+) that 6 seeds", 2),
+        (r"^unreachable 10% of \d+: FK evaluations x([\d.]+), wall x([\d.]+) of the", 5),
         (r"^eq\. 25 target: fitness <= 1\.5e-10 in (\d+)/\d+ seeds .* median ([\d.]+) ms", 1),
     ],
     "bench_lean_asks.py": [
