@@ -6,11 +6,12 @@ After a target's first :data:`PROBE_AFTER` attempts have all failed, it runs up 
 joints, a much easier problem than the whole pose) from restarts drawn over all of its
 limits (:data:`PROBE_WIDTH`; restart ``p`` of the target's own stream,
 :func:`fofly.ik.sampling.start_points`), its full-turn joints wrapping across their ends
-(:func:`fofly.ik.selection.full_turn_joints`).  The first that meets ``pos_tol`` ends the
-probe and the target goes on exactly as without it; if none does, the position is taken to
-be out of the workspace (inside the arm's body, or beyond what the joint ranges reach) and
-the target is reported unsolved with its best attempt.  A target whose orientation alone is
-out of reach passes the probe and keeps its budget (``timeout=`` caps it).
+(:func:`fofly.ik.selection.full_turn_joints`).  The first that meets ``pos_tol`` (at least
+:data:`PROBE_TOL_FLOOR` of the arm's size: :func:`probe_tol`) ends the probe and the target
+goes on exactly as without it; if none does, the position is taken to be out of the
+workspace (inside the arm's body, or beyond what the joint ranges reach) and the target is
+reported unsolved with its best attempt.  A target whose orientation alone is out of reach
+passes the probe and keeps its budget (``timeout=`` caps it).
 
 Measured on 1,000 near-limit and 1,000 uniform reachable targets per arm (the probe's own
 attempt sequences): a reachable position needed at most 3 such attempts on the KUKA iiwa 14,
@@ -30,10 +31,19 @@ from typing import Any
 import numpy as np
 
 from .engine import Job, Outcome
+from .lm import position_weight
 from .mask import parse_mask
 from .sampling import Streams
 
-__all__ = ["PROBE_AFTER", "PROBE_ATTEMPTS", "PROBE_WIDTH", "probe_mask", "run_probed"]
+__all__ = [
+    "PROBE_AFTER",
+    "PROBE_ATTEMPTS",
+    "PROBE_TOL_FLOOR",
+    "PROBE_WIDTH",
+    "probe_mask",
+    "probe_tol",
+    "run_probed",
+]
 
 #: Full-pose attempts that must all fail before the probe runs.
 PROBE_AFTER = 2
@@ -41,6 +51,17 @@ PROBE_AFTER = 2
 PROBE_ATTEMPTS = 16
 #: The probe's restarts are drawn over this share of every joint's range from the first one.
 PROBE_WIDTH = 1.0
+#: The probe's position tolerance is at least this times the arm's length scale (``1 / w``,
+#: :func:`fofly.ik.lm.position_weight`): a ``pos_tol`` below what float64 resolves (1e-300)
+#: does not make a reachable position look out of the workspace.
+PROBE_TOL_FLOOR = 1e-9
+
+
+def probe_tol(robot: Any, pos_tol: float) -> float:
+    """The probe's position tolerance: ``pos_tol``, at least :data:`PROBE_TOL_FLOOR` of the
+    arm's length scale."""
+    return max(pos_tol, PROBE_TOL_FLOOR / position_weight(robot))
+
 
 _POSITION = parse_mask("position")
 
@@ -99,6 +120,7 @@ def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
         pj = _subset(
             job, u, fixed=np.zeros((u.size, 0, n)), restarts=job.probe, num_solutions=1,
             mask=pm, cap=None, timeout=None, probe=0, start_width=PROBE_WIDTH, wrap=True,
+            pos_tol=probe_tol(job.robot, job.pos_tol),
         )  # fmt: skip
         po = run(pj)
         iters[u] += po.iterations

@@ -11,7 +11,7 @@ import fofly.ik
 import fofly.robots as robots
 from fofly.errors import ArgumentTypeError, ArgumentValueError
 from fofly.ik.mask import parse_mask, parse_tolerances
-from fofly.ik.probe import PROBE_AFTER, PROBE_ATTEMPTS, probe_mask
+from fofly.ik.probe import PROBE_AFTER, PROBE_ATTEMPTS, probe_mask, probe_tol
 from fofly.ik.solver import reach_bound
 
 TOL = dict(pos_tol=1e-6, rot_tol=1e-6)
@@ -121,3 +121,13 @@ def test_the_probe_takes_a_number_of_attempts(solve, ur, holes):
     assert short.settings["position_probe"] == 4 and full.settings["position_probe"] == 16
     none = solve(ur, holes[:1], restarts=8, seed=0, position_probe=0, **TOL)
     assert none.attempts[0] == 8 and none.settings["position_probe"] == 0
+
+
+def test_a_tolerance_below_what_float64_resolves_gives_no_reachable_position_up(solve, ur):
+    """pos_tol=1e-300: no attempt converges, but the probe's tolerance has a floor
+    (PROBE_TOL_FLOOR of the arm's size): the positions pass it and keep their restarts."""
+    T = ur.pose(ur.random_joints(np.random.default_rng(7), 3))
+    res = solve(ur, T, pos_tol=1e-300, rot_tol=1e-300, restarts=12, seed=0)
+    assert not res.success.any()
+    np.testing.assert_array_equal(res.attempts, 12)
+    assert probe_tol(ur, 1e-300) > 1e-12 and probe_tol(ur, 1e-5) == 1e-5
