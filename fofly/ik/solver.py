@@ -561,7 +561,12 @@ def solve(
         S: up to S solutions per target, pairwise at least ``min_distance`` apart (L-inf,
         rad or the prismatic unit; a joint whose range spans more than 2 pi, or a continuous
         one, measured on the circle, so ``q`` and its 2 pi twin are one solution): the first
-        such attempts in attempt order.
+        such attempts in attempt order.  The search for several looks for branches: its
+        restarts follow a low-discrepancy lattice (:func:`fofly.ik.sampling.lattice_points`),
+        a joint whose range spans a whole turn wraps across its ends
+        (:func:`fofly.ik.selection.full_turn_joints`), and on a 6-joint arm each new
+        solution's flips are tried next (:func:`fofly.ik.sampling.flip_start`); with one
+        solution none of this applies.
     nearest:
         A reference configuration ``(n,)`` or ``(K, n)`` (e.g. the previous solution when
         tracking a path): each target's first attempt starts from it, the search goes on
