@@ -56,10 +56,19 @@ from .lm import (
     position_weight,
 )
 from .mask import parse_mask
-from .sampling import START_GROWTH, START_WIDTH, start_box
-from .selection import PATIENCE
+from .probe import PROBE_AFTER, PROBE_TOL_FLOOR, PROBE_WIDTH, probe_mask
+from .sampling import START_GROWTH, START_WIDTH, branch_flips, lattice_steps, start_box
+from .selection import PATIENCE, full_turn_joints
 
-__all__ = ["monotonic", "run_compiled", "run_one", "run_targets", "start_point", "stream_key"]
+__all__ = [
+    "lattice_point",
+    "monotonic",
+    "run_compiled",
+    "run_one",
+    "run_targets",
+    "start_point",
+    "stream_key",
+]
 
 #: The kernel reads a monotonic clock before every attempt (:func:`monotonic`) and returns to
 #: Python after at most ``YIELD_S`` seconds (plus the attempt under way), so a KeyboardInterrupt
@@ -133,6 +142,43 @@ def start_point(s_key, restart, lo, hi, box, q):
         u = np.float64(z >> _S11) * _INV53
         u = (1.0 - width) / 2.0 + width * u
         q[j] = lo[j] + (hi[j] - lo[j]) * u
+
+
+@jit(nogil=True)
+def lattice_point(s_key, restart, lo, hi, box, alpha, full, q):
+    """Restart ``restart`` of stream ``s_key`` into ``q`` for a search of several solutions:
+    :func:`fofly.ik.sampling.lattice_points`, one row (``alpha`` the lattice's steps,
+    ``full`` the joints drawn over all of the box from the first restart)."""
+    width0, growth = box
+    r = np.float64(restart)
+    width = min(1.0, width0 + (1.0 - width0) * r / growth)
+    n = q.shape[0]
+    for j in range(n):
+        z = _mix(s_key + (np.uint64(j) + _ONE) * _GOLD)  # restart 0's draw
+        x = np.float64(z >> _S11) * _INV53 + r * alpha[j]
+        u = x - math.floor(x)
+        w = 1.0 if full[j] else width
+        u = (1.0 - w) / 2.0 + w * u
+        q[j] = lo[j] + (hi[j] - lo[j]) * u
+
+
+@jit(nogil=True)
+def _flip(src, c, lo, hi, q):
+    """Flipped start ``c`` of the solution ``src`` into ``q``: :func:`fofly.ik.sampling.
+    flip_start` (``lo`` / ``hi`` the projection box)."""
+    n = q.shape[0]
+    for i in range(n):
+        q[i] = src[i]
+    j = c + 1
+    q[j - 1] = q[j - 1] + math.pi
+    q[j] = -q[j]
+    q[j + 1] = q[j + 1] + math.pi
+    for i in range(n):
+        x = q[i]
+        if x > hi[i] and x - TWO_PI >= lo[i]:
+            q[i] = x - TWO_PI
+        elif x < lo[i] and x + TWO_PI <= hi[i]:
+            q[i] = x + TWO_PI
 
 
 @jit(nogil=True, inline="always")
@@ -293,12 +339,15 @@ def _workspace(n):
 
 @jit(nogil=True)
 def _attempt(
-    bases, c0, axes, prism, lo, hi, w_pos, T, q, pos_tol, rot_tol, max_iter, consts, ws, mk
-):
+    bases, c0, axes, prism, lo, hi, w_pos, T, q, pos_tol, rot_tol, max_iter, consts, ws, mk,
+    wrap,
+):  # fmt: skip
     """One attempt from ``q`` (projected into the box), to its end; ``q`` holds its last point.
 
     Returns (status, E, iterations).  ``consts`` = (mu_start, mu_min, mu_max, lambda_0,
-    stall_every, stall_ratio); ``ws`` the :func:`_workspace`.
+    stall_every, stall_ratio); ``ws`` the :func:`_workspace`; ``wrap`` (n,) bool the joints
+    a step carries out through one end of the range and back in a turn away (the ``wrap``
+    of :class:`fofly.ik.lm.Solver`; all False: the plain projection).
     """
     mu_start, mu_min, mu_max, lam0, stall_every, stall_ratio = consts
     frames, M, Mn, J, Jn, Jm, e, en, y, g, dq, qn, rhs, A, L, sc = ws
@@ -322,7 +371,7 @@ def _attempt(
             for r in range(2, 6):
                 s += J[r, j] * e[r]
             g[j] = s
-            free = not ((q[j] <= lo[j] and s < 0.0) or (q[j] >= hi[j] and s > 0.0))
+            free = wrap[j] or not ((q[j] <= lo[j] and s < 0.0) or (q[j] >= hi[j] and s > 0.0))
             fr = 1.0 if free else 0.0
             for r in range(6):
                 Jm[r, j] = J[r, j] * fr
@@ -354,7 +403,13 @@ def _attempt(
                 A[a, a] += lam
             _cholesky_solve(A, rhs, dq, L, sc)
         for j in range(n):
-            qn[j] = min(max(q[j] + dq[j], lo[j]), hi[j])
+            x = q[j] + dq[j]
+            if wrap[j]:
+                if x > hi[j] and x - TWO_PI >= lo[j]:
+                    x = x - TWO_PI
+                elif x < lo[j] and x + TWO_PI <= hi[j]:
+                    x = x + TWO_PI
+            qn[j] = min(max(x, lo[j]), hi[j])
         En, pn, rn = _evaluate(bases, c0, axes, prism, w_pos, T, qn, frames, Mn, Jn, en, mk)
         if En < E:
             q[:] = qn
@@ -384,11 +439,34 @@ def _wrap(q, cont):
 
 
 @jit(nogil=True)
+def _probe(
+    bases, c0, axes, prism, clo, chi, w_pos, T, q, pos_tol, rot_tol, max_iter, consts, ws,
+    probe, s_key, k, iters, evals,
+):  # fmt: skip
+    """The position probe of target ``k`` (:mod:`fofly.ik.probe`): True at its first
+    position-only attempt that converges, False when all ``probe[1]`` fail."""
+    _, attempts, box, plo, phi, wrap, pmk, floor = probe
+    tol = max(pos_tol, floor)  # fofly.ik.probe.probe_tol
+    for p in range(attempts):
+        start_point(s_key, p, plo, phi, box, q)
+        status, _, it = _attempt(
+            bases, c0, axes, prism, clo, chi, w_pos, T, q, tol, rot_tol, max_iter, consts,
+            ws, pmk, wrap,
+        )  # fmt: skip
+        iters[k] += it
+        evals[k] += it + 1
+        if status == CONVERGED:
+            return True
+    return False
+
+
+@jit(nogil=True)
 def run_targets(
     bases, c0, axes, prism, lo, hi, clo, chi, cont, w_pos, targets, keys, index, fixed,
     restarts, num, min_distance, pos_tol, rot_tol, max_iter, box, consts,
     next_a, count, chosen, best_q, best_E, iters, evals, settled, k0, k1, cap, spent,
-    timeout, expired, remaining, circ, mk, last_new, patience,
+    timeout, expired, remaining, circ, mk, last_new, patience, alpha, full, wrap, flips, used,
+    probe, gave_up,
 ):  # fmt: skip
     """Run targets ``k0 .. k1 - 1`` until they are settled or ``remaining`` seconds are spent
     (state in place; returns the first target not yet settled, ``k1`` when all are).
@@ -397,6 +475,18 @@ def run_targets(
     iteration projects onto (``-inf`` / ``inf`` for the continuous joints ``cont``, whose end
     points are wrapped to ``(-pi, pi]``); the ``circ`` joints are compared on the circle
     (:func:`fofly.ik.selection.circular_joints`); ``mk`` the mask (:func:`_evaluate`).
+    With ``num > 1`` the restarts are :func:`lattice_point`'s (``alpha``, ``full``) and the
+    ``wrap`` joints cross the ends of their ranges (:func:`_attempt`); with one solution
+    the restarts are :func:`start_point`'s (``wrap`` all False).  With ``flips > 0`` each
+    new solution queues that many flipped starts (:func:`_flip`), run before the next
+    lattice restart; ``used[k]`` counts those target ``k`` has run (so its lattice restart
+    index is its random attempts less ``used[k]``).
+
+    ``probe`` = (after, attempts, box, lo, hi, wrap, mask, floor) of :mod:`fofly.ik.probe`
+    (``after`` 0: none): once a target's first ``after`` attempts have all failed (and it
+    may start more), it runs up to ``attempts`` position-only attempts (``mask``) from
+    restarts ``0, 1, ...`` of its stream in the box ``lo`` / ``hi`` (``box`` the growing
+    box's constants); if none converges it is settled unsolved (``gave_up[k]``).
 
     ``targets`` (K, 3, 4) top rows; ``keys`` (K, 2) / ``index`` (K,) the sampling streams;
     ``fixed`` (K, F, n) the fixed first attempts; ``box`` = (START_WIDTH, START_GROWTH) of
@@ -435,11 +525,18 @@ def run_targets(
             next_a[k] += 1
             if a < F:
                 q[:] = fixed[k, a]
+            elif num > 1:
+                c = used[k]
+                if c < count[k] * flips:  # a flip of a solution found: fofly.ik.sampling
+                    used[k] += 1
+                    _flip(chosen[k, c // flips], c % flips, clo, chi, q)
+                else:
+                    lattice_point(s_key, a - F - c, lo, hi, box, alpha, full, q)
             else:
                 start_point(s_key, a - F, lo, hi, box, q)
             status, E, it = _attempt(
                 bases, c0, axes, prism, clo, chi, w_pos, targets[k], q, pos_tol, rot_tol,
-                max_iter, consts, ws, mk,
+                max_iter, consts, ws, mk, wrap,
             )  # fmt: skip
             _wrap(q, cont)
             iters[k] += it
@@ -468,6 +565,14 @@ def run_targets(
                         break
             if num > 1 and count[k] >= 1 and a - last_new[k] >= max(patience, last_new[k] + 1):
                 break  # no new solution for a while: fofly.ik.selection.PATIENCE
+            if a == probe[0] - 1 and count[k] == 0 and cap[k] > probe[0]:
+                passed = _probe(
+                    bases, c0, axes, prism, clo, chi, w_pos, targets[k], q, pos_tol, rot_tol,
+                    max_iter, consts, ws, probe, s_key, k, iters, evals,
+                )  # fmt: skip
+                if not passed:
+                    gave_up[k] = True
+                    break  # the position is out of reach: fofly.ik.probe
         spent[k] += _clock() - t0
         settled[k] = True
     return k1
@@ -502,9 +607,12 @@ _KERNEL_ARGS: weakref.WeakKeyDictionary[Any, dict[Any, tuple[Any, ...]]] = (
 _MASKS: dict[Any, tuple[Any, ...]] = {}  # a Mask -> its kernel arguments (mode, scale, counted)
 
 
-def _kernel_chain(robot: Any, S: int, circular: Any) -> tuple[tuple[Any, ...], np.ndarray]:
+def _kernel_chain(
+    robot: Any, S: int, circular: Any
+) -> tuple[tuple[Any, ...], np.ndarray, tuple[Any, ...]]:
     """(the chain's kernel arguments with the start box of ``S`` solutions, the joints compared
-    on the circle), built once per robot and kind of call."""
+    on the circle, the search's ``(alpha, full, wrap)`` of :func:`run_targets`), built once
+    per robot and kind of call."""
     per = _KERNEL_ARGS.get(robot)
     if per is None:
         per = _KERNEL_ARGS[robot] = {}
@@ -515,7 +623,39 @@ def _kernel_chain(robot: Any, S: int, circular: Any) -> tuple[tuple[Any, ...], n
         lo, hi = (np.array(b, np.float64, order="C") for b in start_box(robot, circular, S))
         chain = (*chain[:4], lo, hi, *chain[6:])  # the start box depends on S and circular
         circ = np.array(chain[8] if circular is None else circular, np.bool_, order="C")
-        hit = per[key] = (chain, circ)
+        n = robot.dof
+        alpha = np.array(lattice_steps(n), np.float64, order="C")
+        full = np.zeros(n, np.bool_)
+        if S > 1:  # several solutions: the lattice restarts and the wrapping joints
+            full = np.array(full_turn_joints(robot), np.bool_, order="C")
+        hit = per[key] = (chain, circ, (alpha, full, full.copy()))
+    return hit
+
+
+_PROBES: weakref.WeakKeyDictionary[Any, dict[Any, tuple[Any, ...]]] = weakref.WeakKeyDictionary()
+
+
+def _probe_args(robot: Any, circular: Any, mask: Any, attempts: int) -> tuple[Any, ...]:
+    """The kernel's ``probe`` argument for a call's mask (None: no probe) and the probe's
+    ``attempts``, built once per robot, circular joints, mask and attempts
+    (:mod:`fofly.ik.probe`)."""
+    per = _PROBES.get(robot)
+    if per is None:
+        per = _PROBES[robot] = {}
+    ckey = None if circular is None else np.asarray(circular, np.bool_).tobytes()
+    hit = per.get((ckey, mask, attempts))
+    if hit is None:
+        pm = None if mask is None else probe_mask(mask)
+        lo, hi = (np.array(b, np.float64, order="C") for b in start_box(robot, circular, 1))
+        hit = (
+            PROBE_AFTER if pm is not None and attempts > 0 else 0, attempts,
+            (PROBE_WIDTH, float(START_GROWTH)), lo, hi,
+            np.array(full_turn_joints(robot), np.bool_, order="C"),
+            _mask_args(probe_mask(None)), PROBE_TOL_FLOOR / position_weight(robot),
+        )  # fmt: skip
+        if len(per) >= 64:
+            per.clear()
+        per[(ckey, mask, attempts)] = hit
     return hit
 
 
@@ -539,14 +679,14 @@ _BLOCKS: dict[tuple[int, int, int, float], tuple[np.ndarray, np.ndarray]] = {}
 
 def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
     """The kernel's per-target state, in three blocks: (next_a, count, iters, evals, last_new,
-    cap) int64, (chosen (K, S, n) NaN, best_q (K, n) NaN, best_E inf, spent ``spent0``)
-    float64, (settled, expired) bool; ``cap`` is left for the caller to fill.  The first two
-    blocks are copies of templates kept for small batches."""
+    cap, used) int64, (chosen (K, S, n) NaN, best_q (K, n) NaN, best_E inf, spent ``spent0``)
+    float64, (settled, expired, gave_up) bool; ``cap`` is left for the caller to fill.  The
+    first two blocks are copies of templates kept for small batches."""
     key = (K, S, n, spent0)
     m, nK = K * S * n, K * n
     hit = _BLOCKS.get(key)
     if hit is None:
-        ints = np.zeros((6, K), np.int64)
+        ints = np.zeros((7, K), np.int64)
         ints[4].fill(-1)  # last_new: the attempt of each target's latest solution
         floats = np.empty(m + nK + 2 * K)
         floats[: m + nK].fill(np.nan)
@@ -559,19 +699,21 @@ def _state(K: int, S: int, n: int, spent0: float) -> tuple[Any, ...]:
         ints, floats = ints.copy(), floats.copy()
     else:
         ints, floats = hit[0].copy(), hit[1].copy()
-    flags = np.zeros((2, K), np.bool_)
+    flags = np.zeros((3, K), np.bool_)
     return (
-        ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], floats[:m].reshape(K, S, n),
+        ints[0], ints[1], ints[2], ints[3], ints[4], ints[5], ints[6],
+        floats[:m].reshape(K, S, n),
         floats[m : m + nK].reshape(K, n), floats[m + nK : m + nK + K], floats[m + nK + K :],
-        flags[0], flags[1],
+        flags[0], flags[1], flags[2],
     )  # fmt: skip
 
 
 def _drive(
     args: tuple[Any, ...], K: int, cap: Any, spent: Any, timeout: float, expired: Any,
-    circ: Any, mk: Any, last_new: Any, deadline: float | None,
+    circ: Any, mk: Any, last_new: Any, deadline: float | None, tail: tuple[Any, ...],
 ) -> bool:  # fmt: skip
-    """Call the kernel until every target is settled (True: the deadline stopped it first).
+    """Call the kernel until every target is settled (True: the deadline stopped it first);
+    ``tail`` its last arguments (from ``alpha`` on).
 
     The kernel returns to Python at least every :data:`YIELD_S` seconds (a KeyboardInterrupt
     is raised then) and is called again where it stopped; no attempt starts after the
@@ -585,7 +727,7 @@ def _drive(
                 return True
         k0 = call(
             run_targets, *args, k0, K, cap, spent, timeout, expired, remaining, circ, mk,
-            last_new, PATIENCE,
+            last_new, PATIENCE, *tail,
         )  # fmt: skip
     return False
 
@@ -599,7 +741,7 @@ def run_compiled(job: Job) -> Outcome:
     """
     robot = job.robot
     K, n, S = job.num_targets, robot.dof, job.num_solutions
-    chain, circ = _kernel_chain(robot, S, job.circular)
+    chain, circ, search = _kernel_chain(robot, S, job.circular)
     mk = _mask_args(job.mask)
     # fresh writable copies: numba compiles one specialisation per array flag set
     T = np.array(job.targets[:, :3, :], np.float64, order="C")
@@ -607,9 +749,22 @@ def run_compiled(job: Job) -> Outcome:
     keys = np.array(st.keys, np.uint64, order="C")
     index = np.array(st.index, np.uint64, order="C")
     fixed = np.array(job.fixed, np.float64, order="C")
-    next_a, count, iters, evals, last_new, cap, chosen, best_q, best_E, spent, settled, expired = (
-        _state(K, S, n, job.spent)
-    )
+    (
+        next_a,
+        count,
+        iters,
+        evals,
+        last_new,
+        cap,
+        used,
+        chosen,
+        best_q,
+        best_E,
+        spent,
+        settled,
+        expired,
+        gave_up,
+    ) = _state(K, S, n, job.spent)
     if job.cap is None:
         cap.fill(job.attempts)
     else:
@@ -620,10 +775,16 @@ def run_compiled(job: Job) -> Outcome:
         job.rot_tol, job.max_iter, _BOX, _CONSTS, next_a, count, chosen, best_q, best_E,
         iters, evals, settled,
     )  # fmt: skip
-    timed_out = _drive(args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline)
+    mask = parse_mask(None) if job.mask is None else job.mask
+    flips = branch_flips(n, S, mask.full)
+    probe = _probe_args(robot, job.circular, mask if job.probe else None, job.probe)
+    tail = (*search, flips, used, probe, gave_up)
+    timed_out = _drive(
+        args, K, cap, spent, timeout, expired, circ, mk, last_new, job.deadline, tail
+    )
     return Outcome(
         chosen, count, best_q, iters, evals, next_a, timed_out or bool(expired.any()),
-        expired=expired,
+        expired=expired, given_up=gave_up,
     )  # fmt: skip
 
 
@@ -635,22 +796,36 @@ _SINGLE: weakref.WeakKeyDictionary[Any, tuple[Any, ...]] = weakref.WeakKeyDictio
 def run_one(
     robot: Any, T: np.ndarray, keys: np.ndarray, index: np.ndarray, restarts: int,
     attempts: int, min_distance: float, pos_tol: float, rot_tol: float, max_iter: int,
-    mask: Any, circular: Any, deadline: float | None, timeout: float | None,
+    mask: Any, circular: Any, deadline: float | None, timeout: float | None, probe: int = 0,
 ) -> tuple[Outcome, np.ndarray]:  # fmt: skip
     """:func:`run_compiled` of one target (1, 4, 4) with one solution and no fixed attempt
     (the short path of :func:`fofly.ik.solve`), and the end pose (1, 4, 4) of its slot (the
     solution, else the best attempt; NaN when none started) from the FK kernel that
     :meth:`fofly.robots.Robot.pose` runs.  ``keys`` (1, 2) / ``index`` (1,) its stream
-    (C-contiguous, writable, read only here), ``attempts`` the attempts it may start."""
+    (C-contiguous, writable, read only here), ``attempts`` the attempts it may start,
+    ``probe`` the position probe's attempts (0: none, :mod:`fofly.ik.probe`)."""
     n = robot.dof
     hit = _SINGLE.get(robot)
     if hit is None or hit[0] is not circular:
         hit = _SINGLE[robot] = (circular, *_kernel_chain(robot, 1, circular), np.zeros((1, 0, n)))
-    _, chain, circ, fixed = hit
+    _, chain, circ, search, fixed = hit
     mk = _mask_args(mask)
-    next_a, count, iters, evals, last_new, cap, chosen, best_q, best_E, spent, settled, expired = (
-        _state(1, 1, n, 0.0)
-    )
+    (
+        next_a,
+        count,
+        iters,
+        evals,
+        last_new,
+        cap,
+        used,
+        chosen,
+        best_q,
+        best_E,
+        spent,
+        settled,
+        expired,
+        gave_up,
+    ) = _state(1, 1, n, 0.0)
     cap[0] = attempts
     args = (
         *chain, np.array(T[:, :3, :], np.float64, order="C"), keys, index, fixed, restarts,
@@ -658,16 +833,17 @@ def run_one(
         best_q, best_E, iters, evals, settled,
     )  # fmt: skip
     tmo = math.inf if timeout is None else timeout
+    tail = (*search, 0, used, _probe_args(robot, circular, mask if probe else None, probe), gave_up)
     if deadline is None:  # _drive without a deadline
         k0 = 0
         while k0 < 1:
             k0 = call(
                 run_targets, *args, 0, 1, cap, spent, tmo, expired, YIELD_S, circ, mk,
-                last_new, PATIENCE,
+                last_new, PATIENCE, *tail,
             )  # fmt: skip
         timed_out = False
     else:
-        timed_out = _drive(args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline)
+        timed_out = _drive(args, 1, cap, spent, tmo, expired, circ, mk, last_new, deadline, tail)
     if count[0] == 0:
         chosen[0, 0] = best_q[0]  # no solution: the best attempt, for a look
     M = np.empty((1, 4, 4))
@@ -675,6 +851,6 @@ def run_one(
         call(pose_rows, chain[0], chain[3], chosen.reshape(1, n), M)
     out = Outcome(
         chosen, count, best_q, iters, evals, next_a, timed_out or bool(expired[0]),
-        expired=expired,
+        expired=expired, given_up=gave_up,
     )  # fmt: skip
     return out, M

@@ -25,7 +25,18 @@ import numpy as np
 
 from .._seeding import target_seeds
 
-__all__ = ["START_GROWTH", "START_WIDTH", "Streams", "start_box", "start_points", "streams"]
+__all__ = [
+    "START_GROWTH",
+    "START_WIDTH",
+    "Streams",
+    "branch_flips",
+    "flip_start",
+    "lattice_points",
+    "lattice_steps",
+    "start_box",
+    "start_points",
+    "streams",
+]
 
 _GOLD = np.uint64(0x9E3779B97F4A7C15)
 _C1 = np.uint64(0xBF58476D1CE4E5B9)
@@ -77,15 +88,83 @@ START_GROWTH = 16
 
 
 def start_points(
-    st: Streams, targets: np.ndarray, restarts: np.ndarray, lower: np.ndarray, upper: np.ndarray
-) -> np.ndarray:
-    """``(M, n)`` start points: random restart ``restarts[m]`` of target ``targets[m]``."""
+    st: Streams, targets: np.ndarray, restarts: np.ndarray, lower: np.ndarray,
+    upper: np.ndarray, width0: float = START_WIDTH,
+) -> np.ndarray:  # fmt: skip
+    """``(M, n)`` start points: random restart ``restarts[m]`` of target ``targets[m]``
+    (``width0`` the share of the box of the first restart: :data:`START_WIDTH`, or 1 for
+    the whole box from the start, as the position probe draws, :mod:`fofly.ik.probe`)."""
     lo, hi = np.asarray(lower, np.float64), np.asarray(upper, np.float64)
     u = st.uniform(targets, restarts, lo.shape[0])
     r = np.asarray(restarts, np.float64)
-    width = np.minimum(1.0, START_WIDTH + (1.0 - START_WIDTH) * r / START_GROWTH)[:, None]
+    width = np.minimum(1.0, width0 + (1.0 - width0) * r / START_GROWTH)[:, None]
     u = (1.0 - width) / 2.0 + width * u
     return lo + (hi - lo) * u
+
+
+def lattice_steps(n: int) -> np.ndarray:
+    """``(n,)``: the additive recurrence of the ``R_n`` low-discrepancy sequence (Roberts'
+    generalised golden ratio: ``alpha_j = g^-(j+1) mod 1``, ``g`` the root > 1 of
+    ``x^(n+1) = x + 1``): the points ``frac(u_0 + r alpha)`` fill the unit cube evenly for
+    every prefix of ``r = 0, 1, 2, ...``."""
+    g = 2.0
+    for _ in range(64):  # the fixed point of g = (1 + g)^(1 / (n + 1)), to the last bit
+        g = (1.0 + g) ** (1.0 / (n + 1))
+    return np.array([(1.0 / g) ** (j + 1) % 1.0 for j in range(n)], np.float64)
+
+
+def lattice_points(
+    st: Streams, targets: np.ndarray, restarts: np.ndarray, lower: np.ndarray,
+    upper: np.ndarray, full: np.ndarray,
+) -> np.ndarray:  # fmt: skip
+    """``(M, n)`` start points of a search for several solutions: restart ``r`` of target
+    ``k`` is ``u = frac(u_0 + r alpha)`` (``u_0`` the target's uniform draw of restart 0,
+    ``alpha`` = :func:`lattice_steps`) in the growing start box of :func:`start_points`,
+    except that a joint of ``full`` (``(n,)`` bool: a range of a whole turn or more, where no
+    middle is better than another) is drawn over all of its box from the first restart.
+
+    A target's restarts spread over its joint space more evenly than independent draws, so
+    its branches are met in fewer attempts (each restart is still a function of the
+    target's stream and its index alone)."""
+    lo, hi = np.asarray(lower, np.float64), np.asarray(upper, np.float64)
+    n = lo.shape[0]
+    r = np.asarray(restarts, np.float64)
+    u0 = st.uniform(targets, np.zeros(r.shape[0], np.int64), n)
+    x = u0 + r[:, None] * lattice_steps(n)
+    u = x - np.floor(x)
+    width = np.minimum(1.0, START_WIDTH + (1.0 - START_WIDTH) * r / START_GROWTH)[:, None]
+    width = np.where(np.asarray(full, bool), 1.0, width)
+    u = (1.0 - width) / 2.0 + width * u
+    return lo + (hi - lo) * u
+
+
+def branch_flips(n: int, num_solutions: int, full_pose: bool) -> int:
+    """How many flipped starts each new solution queues (:func:`flip_start`): ``n - 2`` for a
+    search of several solutions of the whole pose on a 6-joint arm, whose branches are
+    isolated points (a redundant arm's, or a partial pose's, solutions form families that
+    restarts meet anyway), else 0."""
+    return n - 2 if num_solutions > 1 and n == 6 and full_pose else 0
+
+
+def flip_start(q: np.ndarray, c: int, lower: np.ndarray, upper: np.ndarray) -> np.ndarray:
+    """Flipped start ``c`` (``0 .. n - 3``) of a solution ``q`` (n,): joint ``j = c + 1``
+    negated and its two neighbours turned by pi, the identity ``R_a(x) R_b(y) R_a(z) =
+    R_a(x + pi) R_b(-y) R_a(z + pi)`` of three axes in a row (exact for a spherical wrist's
+    flip, a start next to another branch otherwise); each joint then moved by a whole turn
+    into ``[lower, upper]`` where that fits (the attempt projects the rest).
+
+    With several solutions asked for on a 6-joint arm, each new solution queues its ``n - 2``
+    flips (:func:`branch_flips`), tried before the next lattice restart: a branch next to
+    a found one is reached in a few iterations instead of waiting for a restart in its
+    basin."""
+    x = np.array(q, np.float64)
+    j = c + 1
+    x[j - 1] = x[j - 1] + np.pi
+    x[j] = -x[j]
+    x[j + 1] = x[j + 1] + np.pi
+    lo, hi = np.asarray(lower, np.float64), np.asarray(upper, np.float64)
+    down, up = x - 2.0 * np.pi, x + 2.0 * np.pi
+    return np.where((x > hi) & (down >= lo), down, np.where((x < lo) & (up <= hi), up, x))
 
 
 def start_box(robot: Any, circular: Any, num_solutions: int) -> tuple[np.ndarray, np.ndarray]:

@@ -21,6 +21,7 @@ from ._backend import backend_for
 from .engine import Job, Outcome, pick_engine
 from .lm import clip_bounds, wrap_turn
 from .mask import FULL_MASK, masked_errors, parse_mask, parse_tolerances
+from .probe import PROBE_ATTEMPTS
 from .result import IKResult
 from .sampling import Streams, streams
 from .selection import circular_joints, order_by_distance, turn_nearest
@@ -244,7 +245,7 @@ def _errors(
 def _settings(
     pos_tol: float, rot_tol: float, max_iter: int, restarts: int, S: int, min_distance: float,
     mk: Any, global_stage: Any, nfev_global: int, time_limit: Any, timeout: Any, st: Streams,
-    engine_name: str,
+    engine_name: str, probe: int,
 ) -> dict[str, Any]:  # fmt: skip
     """:attr:`IKResult.settings` of a call."""
     return {
@@ -259,6 +260,7 @@ def _settings(
         "global_fk_evaluations": nfev_global,
         "time_limit": time_limit,
         "timeout": timeout,
+        "position_probe": probe,
         "seed_entropy": st.entropy,
         "engine": engine_name,
     }
@@ -330,7 +332,7 @@ _RUN_ONE: list[Any] = []  # fofly.ik.compiled.run_one, once imported
 def _solve_one(
     robot: Any, targets: np.ndarray, pos_tol: Any, rot_tol: Any, max_iter: Any, restarts: Any,
     min_distance: Any, mask: Any, tolerances: Any, time_limit: Any, timeout: Any, seed: Any,
-    t_start: float,
+    t_start: float, probe: int,
 ) -> IKResult:  # fmt: skip
     """:func:`solve` of one numpy target with one solution, no ``x0``, ``nearest`` or global
     stage, on the numba engine: the same checks in the same order, the same job and the same
@@ -369,7 +371,7 @@ def _solve_one(
         _RUN_ONE.append(run_one)
     out, M = _RUN_ONE[0](
         robot, T, keys, index, restarts, attempts, min_distance, pos_tol, rot_tol, max_iter,
-        mk, c.circ, deadline, timeout,
+        mk, c.circ, deadline, timeout, probe,
     )  # fmt: skip
     joints = out.solutions
     if math.isnan(joints.item(0)):  # no attempt started (a time budget spent first)
@@ -385,7 +387,7 @@ def _solve_one(
     n_sol = np.array([int(ok)], np.int_)
     settings = _settings(
         pos_tol, rot_tol, max_iter, restarts, 1, min_distance, mk, None, 0, time_limit, timeout,
-        st, "numba",
+        st, "numba", probe,
     )  # fmt: skip
     return IKResult._from_fields(
         dict(
@@ -397,6 +399,19 @@ def _solve_one(
             joint_names=robot.joint_names,
         )
     )  # fmt: skip
+
+
+def _probe_flag(value: Any) -> int:
+    """``position_probe`` checked: the probe's attempts (0: none)."""
+    if value is True:
+        return PROBE_ATTEMPTS
+    if value is False:
+        return 0
+    if isinstance(value, (bool, np.bool_)):
+        return PROBE_ATTEMPTS if value else 0
+    if isinstance(value, (int, np.integer)):
+        return _bounded_int("position_probe", value, 0, MAX_RESTARTS)
+    raise ArgumentTypeError(f"position_probe must be a bool or a number of attempts, got {value!r}")
 
 
 def _bounded_int(name: str, value: Any, minimum: int, maximum: int) -> int:
@@ -457,9 +472,16 @@ def _run(job: Job, engine: str, torch_device: Any) -> Outcome:
         from .compiled import run_compiled
 
         return run_compiled(job)
-    from .array import run_array
+    from .probe import run_probed
 
     bk = backend_for(torch_device)
+    return run_probed(job, lambda j: _run_array(j, bk))
+
+
+def _run_array(job: Job, bk: Any) -> Outcome:
+    """The array engine on ``job``, in chunks of at most :data:`CHUNK_BYTES` of records."""
+    from .array import run_array
+
     K, n = job.num_targets, job.robot.dof
     per_target = job.attempts * (n + 2) * 8  # the attempt records of one target
     chunk = max(1, min(K, CHUNK_BYTES // per_target))
@@ -505,6 +527,7 @@ def solve(
     global_options: dict[str, Any] | None = None,
     time_limit: float | None = None,
     timeout: float | None = None,
+    position_probe: bool | int = True,
     seed: Seed = None,
     engine: str = "auto",
 ) -> IKResult:
@@ -538,7 +561,12 @@ def solve(
         S: up to S solutions per target, pairwise at least ``min_distance`` apart (L-inf,
         rad or the prismatic unit; a joint whose range spans more than 2 pi, or a continuous
         one, measured on the circle, so ``q`` and its 2 pi twin are one solution): the first
-        such attempts in attempt order.
+        such attempts in attempt order.  The search for several looks for branches: its
+        restarts follow a low-discrepancy lattice (:func:`fofly.ik.sampling.lattice_points`),
+        a joint whose range spans a whole turn wraps across its ends
+        (:func:`fofly.ik.selection.full_turn_joints`), and on a 6-joint arm each new
+        solution's flips are tried next (:func:`fofly.ik.sampling.flip_start`); with one
+        solution none of this applies.
     nearest:
         A reference configuration ``(n,)`` or ``(K, n)`` (e.g. the previous solution when
         tracking a path): each target's first attempt starts from it, the search goes on
@@ -589,6 +617,15 @@ def solve(
         A target whose position lies beyond the chain's reach (:func:`reach_bound` plus
         ``pos_tol``) gets one attempt whatever the budgets (it is reported unsolved, with
         that attempt's errors).
+    position_probe:
+        Give up early on a target whose position the arm cannot reach (default True;
+        :mod:`fofly.ik.probe`): once its first 2 attempts have failed it runs up to 16
+        position-only attempts (an int: that many; False or 0: no probe), and if none
+        reaches ``pos_tol`` it is reported unsolved with its best attempt instead of
+        spending its restarts.  A reachable position
+        passes (and the target's search goes on unchanged); a reachable position with an
+        orientation out of reach is not caught (give it a ``timeout``).  Applies when every
+        position axis counts (no ``tolerances``) and some of the orientation does.
     seed:
         None, an int, a ``SeedSequence`` or a ``Generator`` (target ``k`` draws from stream
         ``k`` of it), or a sequence of K of them (target ``k`` from ``seed[k]``, as target 0
@@ -635,7 +672,7 @@ def solve(
     ):  # one numpy target, one solution, compiled: the short path (the same answer)
         return _solve_one(
             robot, targets, pos_tol, rot_tol, max_iter, restarts, min_distance, mask,
-            tolerances, time_limit, timeout, seed, t_start,
+            tolerances, time_limit, timeout, seed, t_start, _probe_flag(position_probe),
         )  # fmt: skip
     robot = _robot(robot)
     numpy_in = type(targets) is np.ndarray
@@ -709,7 +746,7 @@ def solve(
         robot=robot, targets=T, fixed=fixed_q, restarts=restarts, num_solutions=P,
         min_distance=min_distance, pos_tol=pos_tol, rot_tol=rot_tol, max_iter=max_iter,
         streams=st, deadline=deadline, timeout=timeout, spent=spent, cap=cap,
-        mask=mk, circular=circ,
+        mask=mk, circular=circ, probe=_probe_flag(position_probe),
     )  # fmt: skip
     out = _run(job, engine_name, torch_device)
     count = out.count
@@ -747,7 +784,7 @@ def solve(
     success = n_sol > 0
     settings = _settings(
         pos_tol, rot_tol, max_iter, restarts, S, min_distance, mk, global_stage, nfev_global,
-        time_limit, timeout, st, engine_name,
+        time_limit, timeout, st, engine_name, job.probe,
     )  # fmt: skip
     arrays: dict[str, Any] = dict(joints=joints, position_error=pos, orientation_error=rot)
     if torch_device is not None:
