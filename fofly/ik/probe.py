@@ -47,7 +47,7 @@ __all__ = [
 
 #: Full-pose attempts that must all fail before the probe runs.
 PROBE_AFTER = 2
-#: Position-only attempts of the probe (a reachable position needed at most 9, above).
+#: Position-only attempts of the probe (a reachable position needed at most 13, above).
 PROBE_ATTEMPTS = 16
 #: The probe's restarts are drawn over this share of every joint's range from the first one.
 PROBE_WIDTH = 1.0
@@ -99,13 +99,17 @@ def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
     allowed run the probe (a position-only job of ``job.probe`` restarts over
     :data:`PROBE_WIDTH` of the box); those that pass, and those whose search is not over,
     run again from their first attempt (the same attempts: the same answer as a run that
-    went on), the others keep what they have.  The counters add up the three runs."""
+    went on), the others keep what they have.  The counters add up the three runs, and
+    the run again starts with each target's share of the first two counted against its
+    ``timeout`` (the largest share: no target gets more than its budget)."""
     pm = probe_mask(job.mask) if job.probe else None
     caps = job.caps()
     if pm is None or not (caps > PROBE_AFTER).any():
         return run(job)
     K, S = job.num_targets, job.num_solutions
+    t0 = time.perf_counter()
     first = run(dataclasses.replace(job, cap=np.minimum(caps, PROBE_AFTER), probe=0))
+    share = (time.perf_counter() - t0) / K  # each target's seconds so far (timeout=)
     exp1 = np.zeros(K, bool) if first.expired is None else first.expired
     late = job.deadline is not None and time.perf_counter() > job.deadline
     if late:
@@ -122,7 +126,9 @@ def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
             mask=pm, cap=None, timeout=None, probe=0, start_width=PROBE_WIDTH, wrap=True,
             pos_tol=probe_tol(job.robot, job.pos_tol),
         )  # fmt: skip
+        t1 = time.perf_counter()
         po = run(pj)
+        share += (time.perf_counter() - t1) / u.size  # counted for every target run again
         iters[u] += po.iterations
         evals[u] += po.fk_evaluations
         gave[u] = po.count == 0
@@ -133,7 +139,7 @@ def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
     )  # fmt: skip
     if again.any():
         a = np.flatnonzero(again)
-        second = run(_subset(job, a, probe=0))
+        second = run(_subset(job, a, probe=0, spent=job.spent + share))
         out.solutions[a] = second.solutions
         out.count[a] = second.count
         out.best[a] = second.best
