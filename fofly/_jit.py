@@ -2,10 +2,7 @@
 memory with one warning; absent numba is the caller's numpy path.
 
 * :func:`jit` is ``numba.njit(cache=True, ...)`` that falls back to no cache when the
-  function cannot be cached (a read-only install: "no locator available"); a kernel that
-  takes another compiled function as an argument is made with ``cache=False`` (its cache
-  key holds that function's identity, so it never hits, and numba's index of it cannot
-  be written once such a function is gone);
+  function cannot be cached (a read-only install: "no locator available");
 * :func:`call` makes a kernel's call and, if numba's cache fails it (a damaged index, a full
   disk), turns the cache off for every kernel (:func:`uncached`) and calls again;
 * :func:`njit_or_none` is :func:`jit` for an optional kernel: ``None`` without numba.
@@ -40,20 +37,16 @@ def _warn(reason: object) -> None:
         )
 
 
-def jit(*, cache: bool = True, **options: Any) -> Callable[[Callable[..., Any]], Any]:
-    """``numba.njit(cache=cache, **options)``, caching where it can (numba must import).
+def jit(**options: Any) -> Callable[[Callable[..., Any]], Any]:
+    """``numba.njit(cache=True, **options)``, caching where it can (numba must import).
 
     A function whose cache cannot be located (a read-only install with no writable cache
     folder) is compiled without one, with a warning; :func:`uncached` turns the cache of
-    every such kernel off after a damaged or unwritable cache failed a call.  ``cache=False``
-    compiles in memory only: for a kernel that takes another compiled function, whose
-    cache entries would never be found again and pile up on disk.
+    every such kernel off after a damaged or unwritable cache failed a call.
     """
     from numba import njit
 
     def wrap(fn: Callable[..., Any]) -> Any:
-        if not cache:
-            return njit(cache=False, **options)(fn)
         try:
             kernel = njit(cache=True, **options)(fn)
         except RuntimeError as exc:  # "cannot cache function ...: no locator available"
@@ -87,9 +80,9 @@ def call(kernel: Any, *args: Any) -> Any:
         return kernel(*args)
 
 
-def njit_or_none(fn: Callable[..., Any], *, cache: bool = True, **options: Any) -> Any:
+def njit_or_none(fn: Callable[..., Any], **options: Any) -> Any:
     """:func:`jit` of ``fn`` for an optional kernel, or ``None`` when numba does not import
     (the caller keeps its numpy path)."""
     if not importable("numba"):
         return None
-    return jit(cache=cache, **options)(fn)
+    return jit(**options)(fn)

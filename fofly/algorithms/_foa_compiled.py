@@ -8,9 +8,9 @@ fitness of all of them in one call (a row's value does not depend on its batch),
 vision step (the first minimum, strict improvement).  No contraction into fused
 multiply-adds (numba's default), so the bits are the ask/tell path's (tested).
 
-The fitness is called between the kernels, not from inside them: a kernel that takes
-another compiled function as an argument is compiled again in every process (numba cannot
-cache it), while these are compiled once and cached beside this module.  Imported only
+The fitness is called between the kernels, not from inside them (one call for the whole
+generation), so these are compiled once and cached beside this module whatever the
+problem's kernel.  Imported only
 when numba imports.
 
 * :func:`swarm_flies`, :func:`swarm_vision` -- FOA, SFOA and IFOA:

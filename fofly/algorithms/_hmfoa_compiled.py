@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from .._jit import njit_or_none
+from .._jit import call, njit_or_none
 
 __all__ = ["kernel"]
 
@@ -94,12 +94,42 @@ def _iteration(  # pragma: no cover - compiled
 
 
 _cache: list[Any] = []
+#: argument types -> the iteration compiled for them (its entry point)
+_entries: dict[tuple[Any, ...], Any] = {}
+#: where the problem's kernel, its arguments and the kernel's two arrays are in the call
+_FIT, _FIT_ARGS, _XI, _FI = 13, 14, 15, 16
 
 
 def kernel() -> Any:
-    """The compiled iteration (built on first use, in memory: it takes the problem's compiled
-    fitness as an argument, so numba's cache could never find it again), or ``None``
-    without numba."""
+    """The compiled iteration (built on first use), or ``None`` without numba."""
     if not _cache:
-        _cache.append(njit_or_none(_iteration, nogil=True, cache=False))
+        _cache.append(njit_or_none(_iteration, nogil=True))
     return _cache[0]
+
+
+def entry(args: tuple[Any, ...]) -> Any:
+    """The compiled iteration for the call ``args`` (:func:`_iteration`'s), to call with
+    them: the problem's kernel goes in as a first-class function of its signature
+    (``kernel(X (n, D) C float64, out (n,) float64, args)``), so one compiled iteration
+    serves every kernel of that signature and numba's cache finds it in the next process;
+    a kernel passed as itself would be part of the cache key, compiled again in every
+    process (about 1.5 s) and never found on disk.  A kernel numba cannot take that way
+    (not a numba dispatcher) is passed as itself."""
+    from numba import typeof, types
+    from numba.core.errors import NumbaError
+
+    run = kernel()
+    fit = args[_FIT]
+    tys = [typeof(a) for a in args]
+    sig = types.void(tys[_XI], tys[_FI], tys[_FIT_ARGS])
+    tys[_FIT] = types.FunctionType(sig)
+    key = tuple(tys)
+    try:
+        fit.compile(sig)  # the problem's kernel, for that signature (at once when it is)
+        found = _entries.get(key)
+        if found is None:
+            call(run.compile, key)
+            found = _entries[key] = run.overloads[key].entry_point
+    except (AttributeError, NumbaError):  # not a dispatcher, or not of that signature
+        return run
+    return found

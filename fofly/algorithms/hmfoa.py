@@ -159,6 +159,7 @@ class HMFOA(Algorithm):
         lo, up = self.lower, self.upper
         same = lo.min() == lo.max() and up.min() == up.max()
         self._box = (float(lo[0]), float(up[0])) if same else None
+        self._entry: tuple[Any, Any] | None = None  # (fitness, its compiled iteration)
         if self._u is not None:  # a state restored mid-iteration
             self._derive()
 
@@ -277,11 +278,14 @@ class HMFOA(Algorithm):
         u = self.random(m, self._uniforms_per_fly())  # what _start_iteration() draws
         X, F = np.empty((m, R, D)), np.empty((m, R))
         w = self.omega(self._t, self.max_iter)
-        call(
-            run, self._pb, self._pbf, self._g, self._fg, self._tab, u, w, self._n3 == D,
+        args = (
+            self._pb, self._pbf, self._g, self._fg, self._tab, u, w, self._n3 == D,
             self._n5 == D, self.lower, self.upper, self._width, self._rule21,
             fitness.kernel, fitness.args, np.empty((R, D)), np.empty(R), X, F,
         )  # fmt: skip
+        if self._entry is None or self._entry[0] is not fitness:  # the same types after
+            self._entry = (fitness, _hmfoa_compiled.entry(args))
+        call(self._entry[1], *args)
         self._t += 1  # Step 5: the iteration is complete
         self._i = 0
         self._u = None

@@ -203,21 +203,29 @@ class _OwnKernel(fofly.envs.Problem):
         return CompiledFitness(kernel, ())
 
 
-def test_fused_hmfoa_on_a_plugins_own_kernel_writes_no_cache(monkeypatch):
-    """HMFOA's kernel, which takes the problem's kernel, is not cached by numba: its cache
-    key holds that kernel, so entries piled up on disk (one per process and kernel) and
-    saving the index, once a problem's kernel was gone, failed a test run ("ReferenceError:
-    underlying object has vanished")."""
+def test_fused_hmfoa_serves_every_kernel_of_a_signature_from_one_compiled_iteration(
+    monkeypatch,
+):
+    """HMFOA's kernel takes the problem's kernel as a first-class function of its signature:
+    two plugin kernels (closures, so two numba dispatchers) share one compiled iteration,
+    and nothing new goes into numba's cache for the second.  Passed as itself, a kernel was
+    part of the cache key: every process compiled again (about 1.5 s), entries piled up
+    beside the module, and saving their index once a kernel was gone failed a test run
+    ("ReferenceError: underlying object has vanished")."""
     from fofly.algorithms import _hmfoa_compiled
 
-    kw = dict(pop_size=6, max_iter=3, seed=0)
-    runs = []
-    for threshold in (0, 10**18):  # fused, then ask/tell
-        monkeypatch.setattr(runner, "FUSED_MIN_EVALS", threshold)
-        problem = _OwnKernel(2.0)
-        runs.append((fofly.minimize(problem, "hmfoa", **kw), problem.nfev))
-    (fused, n_fused), (plain, n_plain) = runs
-    assert np.array_equal(fused.x, plain.x) and fused.fun == plain.fun
-    assert n_fused == n_plain == fused.nfev > 0
     folder = Path(_hmfoa_compiled.__file__).parent / "__pycache__"
-    assert not list(folder.glob("_hmfoa_compiled.*.nb[ic]"))  # nothing written to disk
+    kw = dict(pop_size=6, max_iter=3, seed=0)
+    files, entries = [], []
+    for scale in (2.0, 4.0):  # powers of two: scaling back is exact
+        runs = []
+        for threshold in (0, 10**18):  # fused, then ask/tell
+            monkeypatch.setattr(runner, "FUSED_MIN_EVALS", threshold)
+            problem = _OwnKernel(scale)
+            runs.append((fofly.minimize(problem, "hmfoa", **kw), problem.nfev))
+        (fused, n_fused), (plain, n_plain) = runs
+        assert np.array_equal(fused.x, plain.x) and fused.fun == plain.fun
+        assert n_fused == n_plain == fused.nfev > 0
+        files.append(sorted(folder.glob("_hmfoa_compiled.*.nb[ic]")))
+        entries.append(len(_hmfoa_compiled._entries))
+    assert files[0] == files[1] and entries[0] == entries[1]  # the second kernel: no compile
