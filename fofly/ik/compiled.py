@@ -749,22 +749,8 @@ def run_compiled(job: Job) -> Outcome:
     keys = np.array(st.keys, np.uint64, order="C")
     index = np.array(st.index, np.uint64, order="C")
     fixed = np.array(job.fixed, np.float64, order="C")
-    (
-        next_a,
-        count,
-        iters,
-        evals,
-        last_new,
-        cap,
-        used,
-        chosen,
-        best_q,
-        best_E,
-        spent,
-        settled,
-        expired,
-        gave_up,
-    ) = _state(K, S, n, job.spent)
+    (next_a, count, iters, evals, last_new, cap, used, chosen, best_q, best_E, spent, settled,
+     expired, gave_up) = _state(K, S, n, job.spent)  # fmt: skip
     if job.cap is None:
         cap.fill(job.attempts)
     else:
@@ -810,22 +796,8 @@ def run_one(
         hit = _SINGLE[robot] = (circular, *_kernel_chain(robot, 1, circular), np.zeros((1, 0, n)))
     _, chain, circ, search, fixed = hit
     mk = _mask_args(mask)
-    (
-        next_a,
-        count,
-        iters,
-        evals,
-        last_new,
-        cap,
-        used,
-        chosen,
-        best_q,
-        best_E,
-        spent,
-        settled,
-        expired,
-        gave_up,
-    ) = _state(1, 1, n, 0.0)
+    (next_a, count, iters, evals, last_new, cap, used, chosen, best_q, best_E, spent, settled,
+     expired, gave_up) = _state(1, 1, n, 0.0)  # fmt: skip
     cap[0] = attempts
     args = (
         *chain, np.array(T[:, :3, :], np.float64, order="C"), keys, index, fixed, restarts,
