@@ -15,8 +15,9 @@ passes the probe and keeps its budget (``timeout=`` caps it).
 
 Measured on 1,000 near-limit and 1,000 uniform reachable targets per arm (the probe's own
 attempt sequences): a reachable position needed at most 3 such attempts on the KUKA iiwa 14,
-4 on the Panda, 6 on the UR5-like arms and 13 on YuMi (20 without the wrapping); positions
-of the reach ball that 3,000 position-only restarts do not reach fail all of them.
+4 on the Panda, 6 on the UR5-like arms and 13 on YuMi (20 without the wrapping), and one
+YuMi target of another 2,000 near-limit ones more than 16; positions of the reach ball
+that 3,000 position-only restarts do not reach fail all of them.
 ``solve(..., position_probe=False)`` turns the probe off, ``position_probe=P`` sets its
 attempts (fewer: cheaper unreachable targets, at the risk of giving up a reachable one).
 """
@@ -45,10 +46,12 @@ __all__ = [
     "run_probed",
 ]
 
-#: Full-pose attempts that must all fail before the probe runs.
-PROBE_AFTER = 2
-#: Position-only attempts of the probe (a reachable position needed at most 13, above).
-PROBE_ATTEMPTS = 16
+#: Full-pose attempts that must all fail before the probe runs (2 cost more and saved no
+#: reachable target).
+PROBE_AFTER = 1
+#: Position-only attempts of the probe (a reachable position needed up to 13, and one of
+#: another draw more than 16: above).
+PROBE_ATTEMPTS = 20
 #: The probe's restarts are drawn over this share of every joint's range from the first one.
 PROBE_WIDTH = 1.0
 #: The probe's position tolerance is at least this times the arm's length scale (``1 / w``,

@@ -619,7 +619,7 @@ def solve(
         that attempt's errors).
     position_probe:
         Give up early on a target whose position the arm cannot reach (default True;
-        :mod:`fofly.ik.probe`): once its first 2 attempts have failed it runs up to 16
+        :mod:`fofly.ik.probe`): once its first attempt has failed it runs up to 20
         position-only attempts (an int: that many; False or 0: no probe), and if none
         reaches ``pos_tol`` it is reported unsolved with its best attempt instead of
         spending its restarts.  A reachable position

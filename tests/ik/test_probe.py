@@ -117,8 +117,9 @@ def test_the_probe_takes_a_number_of_attempts(solve, ur, holes):
     short = solve(ur, holes, restarts=64, seed=0, position_probe=4, **TOL)
     full = solve(ur, holes, restarts=64, seed=0, **TOL)
     assert not short.success.any() and np.all(short.attempts == PROBE_AFTER)
-    assert np.all(short.fk_evaluations < full.fk_evaluations)  # 4 probe attempts, not 16
-    assert short.settings["position_probe"] == 4 and full.settings["position_probe"] == 16
+    assert np.all(short.fk_evaluations < full.fk_evaluations)  # 4 probe attempts, not 20
+    assert short.settings["position_probe"] == 4
+    assert full.settings["position_probe"] == PROBE_ATTEMPTS
     none = solve(ur, holes[:1], restarts=8, seed=0, position_probe=0, **TOL)
     assert none.attempts[0] == 8 and none.settings["position_probe"] == 0
 
