@@ -175,13 +175,18 @@ def _rows_to_poses(A: np.ndarray, where: str, degrees: bool) -> np.ndarray:
     )
 
 
-def _check_rows(rows: np.ndarray, where: str, row_name: Any) -> None:
-    """Refuse the first row ``(K, 6|7)`` that is not finite or has a zero quaternion;
-    ``row_name(k)`` names row ``k`` (``"row 3"``, ``"line 5"``)."""
+def _bad_rows(rows: np.ndarray) -> np.ndarray:
+    """``(K,)`` bool: the rows ``(K, 6|7)`` that are not finite or have a zero quaternion."""
     bad = ~np.isfinite(rows).all(axis=1)
     if rows.shape[1] == 7:
         bad |= np.linalg.norm(np.where(bad[:, None], 1.0, rows[:, 3:]), axis=1) < 1e-9
-    for k in np.flatnonzero(bad)[:1]:
+    return bad
+
+
+def _check_rows(rows: np.ndarray, where: str, row_name: Any) -> None:
+    """Refuse the first row ``(K, 6|7)`` that is not finite or has a zero quaternion
+    (:func:`_bad_rows`); ``row_name(k)`` names row ``k`` (``"row 3"``, ``"line 5"``)."""
+    for k in np.flatnonzero(_bad_rows(rows))[:1]:
         values = " ".join(f"{v:.6g}" for v in rows[k])
         reason = (
             "is not finite"
@@ -390,10 +395,8 @@ def _plain_rows(
         )  # fmt: skip
     except (UnicodeDecodeError, ValueError):
         return None
-    if A.shape[0] != len(lines) or not np.isfinite(A).all():
-        return None  # a blank line skipped, or a value that is refused line by line
-    if A.shape[1] == 7 and (np.linalg.norm(A[:, 3:], axis=1) < 1e-9).any():
-        return None
+    if A.shape[0] != len(lines) or _bad_rows(A).any():
+        return None  # a blank line skipped, or a row that is refused line by line
     return A
 
 
