@@ -162,6 +162,17 @@ def lattice_point(s_key, restart, lo, hi, box, alpha, full, q):
         q[j] = lo[j] + (hi[j] - lo[j]) * u
 
 
+@jit(nogil=True, inline="always")
+def _turn_into_range(x, lo, hi):
+    """``x`` moved down (up) a whole turn when above ``hi`` (below ``lo``) and that lands
+    within ``[lo, hi]``: :func:`fofly.ik.lm.turn_into_range`, one value."""
+    if x > hi and x - TWO_PI >= lo:
+        return x - TWO_PI
+    if x < lo and x + TWO_PI <= hi:
+        return x + TWO_PI
+    return x
+
+
 @jit(nogil=True)
 def _flip(src, c, lo, hi, q):
     """Flipped start ``c`` of the solution ``src`` into ``q``: :func:`fofly.ik.sampling.
@@ -174,11 +185,7 @@ def _flip(src, c, lo, hi, q):
     q[j] = -q[j]
     q[j + 1] = q[j + 1] + math.pi
     for i in range(n):
-        x = q[i]
-        if x > hi[i] and x - TWO_PI >= lo[i]:
-            q[i] = x - TWO_PI
-        elif x < lo[i] and x + TWO_PI <= hi[i]:
-            q[i] = x + TWO_PI
+        q[i] = _turn_into_range(q[i], lo[i], hi[i])
 
 
 @jit(nogil=True, inline="always")
@@ -405,10 +412,7 @@ def _attempt(
         for j in range(n):
             x = q[j] + dq[j]
             if wrap[j]:
-                if x > hi[j] and x - TWO_PI >= lo[j]:
-                    x = x - TWO_PI
-                elif x < lo[j] and x + TWO_PI <= hi[j]:
-                    x = x + TWO_PI
+                x = _turn_into_range(x, lo[j], hi[j])
             qn[j] = min(max(x, lo[j]), hi[j])
         En, pn, rn = _evaluate(bases, c0, axes, prism, w_pos, T, qn, frames, Mn, Jn, en, mk)
         if En < E:

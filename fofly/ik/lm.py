@@ -34,7 +34,16 @@ import numpy as np
 
 from ._backend import Backend
 
-__all__ = ["TWO_PI", "LMState", "Solver", "clip_bounds", "position_weight", "stalled", "wrap_turn"]
+__all__ = [
+    "TWO_PI",
+    "LMState",
+    "Solver",
+    "clip_bounds",
+    "position_weight",
+    "stalled",
+    "turn_into_range",
+    "wrap_turn",
+]
 
 MU_START = 0.3
 MU_MIN = 1e-6
@@ -171,6 +180,18 @@ def wrap_turn(q: np.ndarray, continuous: np.ndarray) -> np.ndarray:
         w = np.where(w <= -math.pi, w + TWO_PI, w)
         q[..., continuous] = np.where(out, w, x)
     return q
+
+
+def turn_into_range(x: Any, lo: Any, hi: Any, joints: Any = None, xp: Any = np) -> Any:
+    """``x`` with each value above ``hi`` (below ``lo``) moved down (up) a whole turn where
+    that lands within ``[lo, hi]``, the others as they are (only the ``joints``, a bool mask,
+    when given; ``xp`` the array module).  The compiled engine's ``_turn_into_range`` does
+    the same operations."""
+    down, up = x - TWO_PI, x + TWO_PI
+    above, below = (x > hi) & (down >= lo), (x < lo) & (up <= hi)
+    if joints is not None:
+        above, below = joints & above, joints & below
+    return xp.where(above, down, xp.where(below, up, x))
 
 
 def stalled(s: LMState) -> np.ndarray:
@@ -343,11 +364,7 @@ class Solver:
             dq = _cholesky_solve(A, g * free, bk.sqrt)
         x = q + dq
         if self.wrap is not None:  # out through one end, back in a turn away (same pose)
-            lo, hi, wr = self.lower, self.upper, self.wrap
-            down, up = x - TWO_PI, x + TWO_PI
-            x = xp.where(
-                wr & (x > hi) & (down >= lo), down, xp.where(wr & (x < lo) & (up <= hi), up, x)
-            )
+            x = turn_into_range(x, self.lower, self.upper, self.wrap, xp)
         qn = bk.clip(x, self.lower, self.upper)
         M, Jn, en, En, pos, rot = self.evaluate(qn, s.target)
         ok = En < s.E

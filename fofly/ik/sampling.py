@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from .._seeding import target_seeds
+from .lm import turn_into_range
 
 __all__ = [
     "START_GROWTH",
@@ -163,8 +164,7 @@ def flip_start(q: np.ndarray, c: int, lower: np.ndarray, upper: np.ndarray) -> n
     x[j] = -x[j]
     x[j + 1] = x[j + 1] + np.pi
     lo, hi = np.asarray(lower, np.float64), np.asarray(upper, np.float64)
-    down, up = x - 2.0 * np.pi, x + 2.0 * np.pi
-    return np.where((x > hi) & (down >= lo), down, np.where((x < lo) & (up <= hi), up, x))
+    return turn_into_range(x, lo, hi)
 
 
 def start_box(robot: Any, circular: Any, num_solutions: int) -> tuple[np.ndarray, np.ndarray]:
