@@ -49,14 +49,15 @@ def run_array(job: Job, bk: Backend) -> Outcome:
         none = np.full((K, S, n), np.nan)
         return Outcome(none, z, none[:, 0].copy(), z, z.copy(), z.copy(), True, np.zeros(K, bool))
     # several solutions: lattice restarts, full-turn joints drawn over their box and wrapping
-    full = full_turn_joints(robot) if S > 1 else None
+    # (the probe's attempts wrap them too)
+    turns = full_turn_joints(robot) if S > 1 or job.wrap else None
+    full = turns if S > 1 else None
     # flipped starts of the solutions found (6-joint arms): a target's attempts then run one
     # after another, each start chosen from the attempts before it (as the numba engine's)
     flips = branch_flips(n, S, job.mask is None or job.mask.full)
     used = np.zeros(K, np.int64)  # flipped starts run, per target
     T34 = np.ascontiguousarray(T[:, :3, :].transpose(2, 1, 0))
-    wrap = full if full is not None or not job.wrap else full_turn_joints(robot)
-    solver = Solver(robot, T34, bk, job.mask, wrap=wrap)
+    solver = Solver(robot, T34, bk, job.mask, wrap=turns)
     status = np.zeros((K, A), np.int8)
     res_q = np.zeros((K, A, n))
     res_E = np.full((K, A), np.inf)
