@@ -632,7 +632,7 @@ def _kernel_chain(
         full = np.zeros(n, np.bool_)
         if S > 1:  # several solutions: the lattice restarts and the wrapping joints
             full = np.array(full_turn_joints(robot), np.bool_, order="C")
-        hit = per[key] = (chain, circ, (alpha, full, full.copy()))
+        hit = per[key] = (chain, circ, (alpha, full, full))  # the full-turn joints wrap
     return hit
 
 
