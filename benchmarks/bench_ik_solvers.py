@@ -285,18 +285,23 @@ def num_solutions_row(arm, T, pos_tol, rounds, branches):
     print(line)
 
 
-def _unreachable_inside(arm, n, pos_tol, check_restarts):
-    """``n`` poses (random orientations) whose positions lie inside the reach bound
-    (:func:`fofly.ik.solver.reach_bound`) but that ``check_restarts`` position-only restarts
+def _unreachable_inside(arm, n, pos_tol, check_restarts, about_root=False):
+    """``n`` poses (random orientations) whose positions lie inside the reach ball (of
+    :func:`fofly.ik.solver.reach_ball`; ``about_root``: inside the ball about the root that
+    holds it, the space around the arm) but that ``check_restarts`` position-only restarts
     without the probe do not reach (inside the body, beyond what the joint ranges reach)."""
-    from fofly.ik.solver import reach_bound
+    from fofly.ik.solver import reach_ball
 
-    R, rng, out = reach_bound(arm), np.random.default_rng(1), []
+    (c, R), rng, out = reach_ball(arm), np.random.default_rng(1), []
+    if about_root:
+        c, R = np.zeros(3), R + float(np.linalg.norm(c))
     while sum(len(x) for x in out) < n:
         P = rng.uniform(-R, R, (4 * n, 3))
         P = P[np.linalg.norm(P, axis=1) < 0.97 * R]
+        if not len(P):
+            continue
         C = arm.pose(arm.random_joints(rng, len(P)))
-        C[:, :3, 3] = P
+        C[:, :3, 3] = c + P
         chk = fofly.ik.solve(arm, C, mask="position", restarts=check_restarts, pos_tol=pos_tol,
                              seed=9, position_probe=False)  # fmt: skip
         out.append(C[~chk.success])
@@ -306,15 +311,21 @@ def _unreachable_inside(arm, n, pos_tol, check_restarts):
 def unreachable_row(arm, T, hard, pos_tol, rounds, check_restarts):
     """The position probe (:mod:`fofly.ik.probe`): the hard targets it gives up (that the
     search without it solves), and the cost of the batch ``T`` with its last 10 % replaced
-    by positions out of the workspace inside the reach bound, against ``T`` itself (FK
-    evaluations, and the median wall time of ``rounds`` interleaved rounds), with the probe
-    and without it."""
+    by positions out of the workspace inside the reach ball (those only the probe can give
+    up), and by ones inside the ball about the root that holds it (the space around the
+    arm: some outside the reach ball), against ``T`` itself (FK evaluations, and the median
+    wall time of ``rounds`` interleaved rounds), with the probe and without it."""
     on = fofly.ik.solve(arm, hard, pos_tol=pos_tol, seed=1)
     off = fofly.ik.solve(arm, hard, pos_tol=pos_tol, seed=1, position_probe=False)
     lost = int(np.sum(off.success & ~on.success))
     m = max(1, len(T) // 10)
-    mixed = np.concatenate([T[: len(T) - m], _unreachable_inside(arm, m, pos_tol, check_restarts)])
-    runs = {"reachable": (T, True), "probe": (mixed, True), "no probe": (mixed, False)}
+    head = T[: len(T) - m]
+    inside = np.concatenate([head, _unreachable_inside(arm, m, pos_tol, check_restarts)])
+    around = np.concatenate([head, _unreachable_inside(arm, m, pos_tol, check_restarts, True)])
+    runs = {
+        "reachable": (T, True), "probe": (inside, True), "no probe": (inside, False),
+        "around": (around, True),
+    }  # fmt: skip
     wall = {k: [] for k in runs}
     fk = {}
     for _ in range(max(1, rounds)):
@@ -324,11 +335,14 @@ def unreachable_row(arm, T, hard, pos_tol, rounds, check_restarts):
             wall[k].append(time.perf_counter() - t)
             fk[k] = r.fk_evaluations.sum()
     w0 = np.median(wall["reachable"])
-    print(f"unreachable 10% of {len(T)}: FK evaluations x{fk['probe'] / fk['reachable']:.2f}, "
-          f"wall x{np.median(wall['probe']) / w0:.2f} of the reachable batch with the "
-          f"position probe, x{fk['no probe'] / fk['reachable']:.2f} / "
-          f"x{np.median(wall['no probe']) / w0:.2f} without; hard targets given up "
-          f"{lost} of {int(off.success.sum())} solved")  # fmt: skip
+
+    def ratios(k: str) -> str:
+        return f"x{fk[k] / fk['reachable']:.2f} / x{np.median(wall[k]) / w0:.2f}"
+
+    print(f"unreachable 10% of {len(T)} (FK evaluations / wall, of the reachable batch): "
+          f"inside the reach ball {ratios('probe')} with the position probe, "
+          f"{ratios('no probe')} without; around the arm {ratios('around')}; hard targets "
+          f"given up {lost} of {int(off.success.sum())} solved")  # fmt: skip
 
 
 def main() -> None:

@@ -94,7 +94,7 @@ class Mask:
 
     @property
     def counts_position(self) -> bool:
-        """True when every position axis is bounded (a target farther than the reach bound
+        """True when every position axis is bounded (a target farther than the reach ball
         plus :attr:`position_slack` is unreachable)."""
         if self.bounds is not None:
             return all(math.isfinite(b) for b in self.bounds[:3])

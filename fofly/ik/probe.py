@@ -1,4 +1,4 @@
-"""The position probe: a target inside the reach bound whose position the arm cannot reach
+"""The position probe: a target inside the reach ball whose position the arm cannot reach
 is given up early instead of spending its whole restart budget.
 
 After a target's first :data:`PROBE_AFTER` attempts have all failed, it runs up to

@@ -26,7 +26,7 @@ from .result import IKResult
 from .sampling import Streams, streams
 from .selection import circular_joints, order_by_distance, turn_nearest
 
-__all__ = ["NEAREST_POOL", "reach_bound", "solve"]
+__all__ = ["NEAREST_POOL", "reach_ball", "solve"]
 
 #: With ``nearest=``, each target searches until it holds ``max(num_solutions, NEAREST_POOL)``
 #: distinct solutions (or its attempts run out) and returns the ``num_solutions`` of them
@@ -44,8 +44,8 @@ MAX_RESTARTS = 10**6
 CHUNK_BYTES = 64 * 2**20
 #: The most bytes the result's arrays (K x num_solutions joint vectors, errors) may take.
 MAX_RESULT_BYTES = 2 * 2**30
-#: A target farther from the chain's root than its reach bound (:func:`reach_bound`) plus
-#: ``pos_tol`` cannot be reached: it gets this many attempts (its best is still reported).
+#: A target outside the chain's reach ball (:func:`reach_ball`) by more than ``pos_tol``
+#: cannot be reached: it gets this many attempts (its best is still reported).
 OUT_OF_REACH_ATTEMPTS = 1
 
 _ROBOTS: dict[str, tuple[Any, Any]] = {}  # registered name -> (registry object, Robot built)
@@ -72,35 +72,55 @@ def _robot(robot: Any) -> Any:
     return built
 
 
-def reach_bound(robot: Any) -> float:
-    """An upper bound on the end point's distance from the chain's root over every joint
-    vector within the limits: the sum over the chain's factors (:attr:`fofly.robots.Robot.
-    factors`) of the longest translation each can give (the triangle inequality).
+def reach_ball(robot: Any) -> tuple[np.ndarray, float]:
+    """A ball that holds the end point for every joint vector within the limits:
+    ``(centre, radius)``, the centre ``(3,)`` in the root frame (the triangle inequality
+    over the chain's factors, :attr:`fofly.robots.Robot.factors`).
 
-    A revolute factor's translation is ``t_0 + cos(q) t_1 + sin(q) t_2``: its longest length
-    over the turn is taken on 4096 angles plus the most it can grow between two of them; a
-    prismatic one's is ``|t_0| + max|q| |t_1|``.
+    The end point is ``t_1(q_1) + R_1 t_2(q_2) + ... + R_1 ... R_{n-1} t_n(q_n)``, each
+    ``R`` a rotation, so it lies within the sum of the longest translations ``|t_i|`` of
+    factors 2 .. n from the first factor's translation; that one moves on a circle about
+    its centre ``c`` (a revolute joint: ``t_0 + cos(q) t_1 + sin(q) t_2``, the centre
+    ``t_0``) or along a segment (a prismatic one: ``t_0 + q t_1``, the centre its middle),
+    so the ball is about ``c``, its radius that sum plus the circle's (segment's) radius.
+    The first joint sits where the base puts it (for an arm whose shoulder is above its
+    base, the ball is about the shoulder, not the base).  A revolute factor's longest
+    translation is taken on 4096 angles plus the most it can grow between two of them, a
+    prismatic one's at the ends of its range (the length is convex in ``q``).
     """
     fa = robot.factors
     t = np.asarray(fa.bases, np.float64)[:, :, :, 3]  # (n, 3 parts, 3)
     prism = np.asarray(fa.prismatic, bool)
+    lo, hi = np.asarray(robot.lower, np.float64), np.asarray(robot.upper, np.float64)
     theta = np.linspace(-np.pi, np.pi, 4097)
     u, v = np.cos(theta), np.sin(theta)
-    circle = t[:, 0, None] + u[None, :, None] * t[:, 1, None] + v[None, :, None] * t[:, 2, None]
     norms = np.linalg.norm(t, axis=-1)  # (n, 3)
     slack = (norms[:, 1] + norms[:, 2]) * (np.pi / 4096)  # |d t / dq| <= |t_1| + |t_2|
-    rev = np.linalg.norm(circle, axis=-1).max(1) + slack
-    q_max = np.maximum(np.abs(robot.lower), np.abs(robot.upper))
-    lin = norms[:, 0] + q_max * norms[:, 1]
-    return float(np.sum(np.where(prism, lin, rev)))
+    moving = u[None, :, None] * t[:, 1, None] + v[None, :, None] * t[:, 2, None]
+    rev = np.linalg.norm(t[:, 0, None] + moving, axis=-1).max(1) + slack
+    # |t_0 + q t_1| is convex in q: its most over [lower, upper] is at an end
+    lin = np.maximum(
+        np.linalg.norm(t[:, 0] + lo[:, None] * t[:, 1], axis=-1),
+        np.linalg.norm(t[:, 0] + hi[:, None] * t[:, 1], axis=-1),
+    )
+    longest = np.where(prism, lin, rev)
+    if prism[0]:
+        mid = 0.5 * (lo[0] + hi[0])
+        centre = t[0, 0] + mid * t[0, 1]
+        first = 0.5 * (hi[0] - lo[0]) * norms[0, 1]
+    else:
+        centre = t[0, 0].copy()
+        first = float(np.linalg.norm(moving[0], axis=-1).max() + slack[0])
+    return centre, float(first + np.sum(longest[1:]))
 
 
 class _Consts:
     """Per-robot constants of the per-call path, built once per robot (a robot is immutable):
     the projection box (:func:`fofly.ik.lm.clip_bounds`), the continuous and circular joints,
-    the reach bound (with a relative margin of 1e-9), the limits."""
+    the reach ball (its radius with a relative margin of 1e-9), the limits."""
 
     __slots__ = (
+        "centre",
         "circ",
         "clip",
         "clip_lists",
@@ -119,7 +139,9 @@ class _Consts:
         self.cont_any = bool(self.cont.any())
         self.circ = circular_joints(robot)
         self.wide = self.circ & ~self.cont  # moved by whole turns toward ``nearest``
-        self.reach = reach_bound(robot) * (1.0 + 1e-9)
+        centre, radius = reach_ball(robot)
+        self.centre = (float(centre[0]), float(centre[1]), float(centre[2]))
+        self.reach = radius * (1.0 + 1e-9)
         self.lower = np.asarray(robot.lower, np.float64)
         self.upper = np.asarray(robot.upper, np.float64)
 
@@ -360,6 +382,8 @@ def _solve_one(
     if mk.counts_position:
         reach = c.reach + pos_tol + mk.position_slack
         x, y, z = T[0, :3, 3].tolist()
+        cx, cy, cz = c.centre
+        x, y, z = x - cx, y - cy, z - cz
         if x * x + y * y + z * z > reach * reach:
             attempts = OUT_OF_REACH_ATTEMPTS
     keys, index = st.keys, st.index
@@ -614,9 +638,9 @@ def solve(
         has.  A target's time is its share of the global stage (the stage's time over K)
         plus, in the numba engine, its own attempts' time, in the array engine its share
         of every iteration (its rows over all rows).  Both limits may be given.
-        A target whose position lies beyond the chain's reach (:func:`reach_bound` plus
-        ``pos_tol``) gets one attempt whatever the budgets (it is reported unsolved, with
-        that attempt's errors).
+        A target whose position lies beyond the chain's reach (outside :func:`reach_ball`
+        by more than ``pos_tol``) gets one attempt whatever the budgets (it is reported
+        unsolved, with that attempt's errors).
     position_probe:
         Give up early on a target whose position the arm cannot reach (default True;
         :mod:`fofly.ik.probe`): once its first attempt has failed it runs up to 20
@@ -735,12 +759,15 @@ def solve(
     cap = None
     if mk.counts_position:  # a mask without the position: no target is too far
         reach = c.reach + pos_tol + mk.position_slack
+        cx, cy, cz = c.centre
         if K == 1:  # the same sums on Python floats
             x, y, z = T[0, :3, 3].tolist()
+            x, y, z = x - cx, y - cy, z - cz
             if x * x + y * y + z * z > reach * reach:
                 cap = np.array([OUT_OF_REACH_ATTEMPTS])
         else:
-            far = T[:, 0, 3] ** 2 + T[:, 1, 3] ** 2 + T[:, 2, 3] ** 2 > reach * reach
+            dx, dy, dz = T[:, 0, 3] - cx, T[:, 1, 3] - cy, T[:, 2, 3] - cz
+            far = dx * dx + dy * dy + dz * dz > reach * reach
             cap = np.where(far, OUT_OF_REACH_ATTEMPTS, A) if far.any() else None
     job = Job(
         robot=robot, targets=T, fixed=fixed_q, restarts=restarts, num_solutions=P,

@@ -61,7 +61,12 @@ HEADLINES: dict[str, list[tuple[str, int]]] = {
         (r"^fofly one target, CPU time: median ([\d.]+) ms, p99 ([\d.]+) ms$", 3),
         (r"^num_solutions=8 on \d+: FK evaluations x([\d.]+), wall x([\d.]+) of one solution", 5),
         (r"^num_solutions=8 on \d+: .*; branches ([\d.]+) per target of ([\d.]+) that 6 seeds", 2),
-        (r"^unreachable 10% of \d+: FK evaluations x([\d.]+), wall x([\d.]+) of the", 5),
+        (
+            r"^unreachable 10% of \d+ \(FK evaluations / wall, of the reachable batch\): "
+            r"inside the reach ball x([\d.]+) / x([\d.]+) with the position probe, "
+            r"x([\d.]+) / x([\d.]+) without; around the arm x([\d.]+) / x([\d.]+);",
+            5,
+        ),
         (r"^eq\. 25 target: fitness <= 1\.5e-10 in (\d+)/\d+ seeds .* median ([\d.]+) ms", 1),
     ],
     "bench_lean_asks.py": [

@@ -24,7 +24,7 @@ import fofly.ik
 import fofly.ik.solver as solver_mod
 import fofly.robots as robots
 from fofly.errors import ArgumentTypeError, ArgumentValueError
-from fofly.ik.solver import reach_bound
+from fofly.ik.solver import reach_ball
 
 TOL = dict(pos_tol=1e-2, rot_tol=1e-5)  # yumi-left is in mm
 TIGHT = dict(pos_tol=1e-300, rot_tol=1e-300)  # a reachable pose asked to 1e-300: all fail
@@ -45,10 +45,12 @@ def _inside(arm, J):
 
 
 def _beyond(arm, T, factor=1.2):
-    """``T`` moved along its own direction to ``factor`` times the reach bound."""
+    """``T`` moved away from the reach ball's centre, along its own direction from there, to
+    ``factor`` times the ball's radius."""
+    centre, radius = reach_ball(arm)
     out = T.copy()
-    p = out[..., :3, 3]
-    out[..., :3, 3] = p / np.linalg.norm(p, axis=-1, keepdims=True) * factor * reach_bound(arm)
+    d = out[..., :3, 3] - centre
+    out[..., :3, 3] = centre + d / np.linalg.norm(d, axis=-1, keepdims=True) * factor * radius
     return out
 
 
@@ -60,9 +62,22 @@ def test_the_reach_bound_holds_on_every_built_in_arm_and_is_not_loose():
     ]
     for arm in arms:
         q = arm.random_joints(np.random.default_rng(0), 5_000)
-        far = float(np.linalg.norm(arm.pose(q)[:, :3, 3], axis=1).max())
-        bound = reach_bound(arm)
-        assert far <= bound < 1.25 * far, (arm.name, far, bound)
+        centre, radius = reach_ball(arm)
+        P = arm.pose(q)[:, :3, 3]
+        far = float(np.linalg.norm(P - centre, axis=1).max())
+        assert far <= radius < 1.25 * far, (arm.name, far, radius)
+
+
+def test_the_ball_is_about_the_first_joint_so_a_point_below_a_raised_shoulder_is_out(solve):
+    kuka = robots.make("kuka-iiwa14")  # its shoulder (joint 2) 0.36 m above the base
+    centre, radius = reach_ball(kuka)
+    np.testing.assert_allclose(centre, [0.0, 0.0, 0.36], atol=1e-12)
+    T = kuka.pose(np.zeros(7))
+    T[:3, 3] = [0.0, 0.0, -0.9]  # 0.9 m from the base, 1.26 m from the shoulder
+    # inside the ball about the base of the same sum, outside the ball about the shoulder
+    assert np.linalg.norm(T[:3, 3]) < radius + 0.36 and np.linalg.norm(T[:3, 3] - centre) > radius
+    res = solve(kuka, T, seed=0, **TOL)
+    assert not res.success.any() and res.attempts.tolist() == [1]
 
 
 def test_targets_beyond_reach_get_one_attempt_and_a_tenth_of_them_costs_little(solve, arm):

@@ -12,7 +12,7 @@ import fofly.robots as robots
 from fofly.errors import ArgumentTypeError, ArgumentValueError
 from fofly.ik.mask import parse_mask, parse_tolerances
 from fofly.ik.probe import PROBE_AFTER, PROBE_ATTEMPTS, probe_mask, probe_tol
-from fofly.ik.solver import reach_bound
+from fofly.ik.solver import reach_ball
 
 TOL = dict(pos_tol=1e-6, rot_tol=1e-6)
 
@@ -28,7 +28,8 @@ def holes(ur):
     from its shoulder at most) cannot reach: 2,000 position-only restarts fail on each."""
     T = ur.pose(ur.random_joints(np.random.default_rng(3), 4))
     T[:, :3, 3] = [[0.0, 0.0, -1.1], [0.2, -0.1, -1.05], [-0.3, 0.3, -1.0], [0.0, 0.5, -1.0]]
-    assert np.all(np.linalg.norm(T[:, :3, 3], axis=1) < reach_bound(ur))
+    centre, radius = reach_ball(ur)
+    assert np.all(np.linalg.norm(T[:, :3, 3] - centre, axis=1) < radius)
     check = fofly.ik.solve(ur, T, mask="position", restarts=2000, seed=4, position_probe=False)
     assert not check.success.any()
     return T
