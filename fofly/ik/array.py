@@ -15,7 +15,6 @@ from ._backend import Backend
 from .engine import Job, Outcome
 from .lm import MU_MAX, LMState, Solver, clip_bounds, stalled, wrap_turn
 from .sampling import (
-    START_WIDTH,
     branch_flips,
     flip_start,
     lattice_points,
@@ -52,6 +51,8 @@ def run_array(job: Job, bk: Backend) -> Outcome:
     # (the probe's attempts wrap them too)
     turns = full_turn_joints(robot) if S > 1 or job.wrap else None
     full = turns if S > 1 else None
+    if job.lattice:  # the probe's restarts: the lattice over the whole box
+        full = np.ones(n, bool)
     # flipped starts of the solutions found (6-joint arms): a target's attempts then run one
     # after another, each start chosen from the attempts before it (as the numba engine's)
     flips = branch_flips(n, S, job.mask is None or job.mask.full)
@@ -124,8 +125,7 @@ def run_array(job: Job, bk: Backend) -> Outcome:
                 q[lat] = lattice_points(job.streams, tg[lat], r, lo_s, hi_s, full)
         elif rnd.any():
             if full is None:
-                w0 = START_WIDTH if job.start_width is None else job.start_width
-                q[rnd] = start_points(job.streams, tg[rnd], at[rnd] - F, lo_s, hi_s, w0)
+                q[rnd] = start_points(job.streams, tg[rnd], at[rnd] - F, lo_s, hi_s)
             else:
                 q[rnd] = lattice_points(job.streams, tg[rnd], at[rnd] - F, lo_s, hi_s, full)
         evals[:] += np.bincount(tg, minlength=K)

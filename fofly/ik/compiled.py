@@ -56,7 +56,7 @@ from .lm import (
     position_weight,
 )
 from .mask import parse_mask
-from .probe import PROBE_AFTER, PROBE_TOL_FLOOR, PROBE_WIDTH, probe_mask
+from .probe import PROBE_AFTER, PROBE_TOL_FLOOR, probe_mask
 from .sampling import START_GROWTH, START_WIDTH, branch_flips, lattice_steps, start_box
 from .selection import PATIENCE, full_turn_joints
 
@@ -449,10 +449,10 @@ def _probe(
 ):  # fmt: skip
     """The position probe of target ``k`` (:mod:`fofly.ik.probe`): True at its first
     position-only attempt that converges, False when all ``probe[1]`` fail."""
-    _, attempts, box, plo, phi, wrap, pmk, floor = probe
+    _, attempts, box, plo, phi, wrap, pmk, floor, alpha, full = probe
     tol = max(pos_tol, floor)  # fofly.ik.probe.probe_tol
     for p in range(attempts):
-        start_point(s_key, p, plo, phi, box, q)
+        lattice_point(s_key, p, plo, phi, box, alpha, full, q)
         status, _, it = _attempt(
             bases, c0, axes, prism, clo, chi, w_pos, T, q, tol, rot_tol, max_iter, consts,
             ws, pmk, wrap,
@@ -486,11 +486,12 @@ def run_targets(
     lattice restart; ``used[k]`` counts those target ``k`` has run (so its lattice restart
     index is its random attempts less ``used[k]``).
 
-    ``probe`` = (after, attempts, box, lo, hi, wrap, mask, floor) of :mod:`fofly.ik.probe`
-    (``after`` 0: none): once a target's first ``after`` attempts have all failed (and it
-    may start more), it runs up to ``attempts`` position-only attempts (``mask``) from
-    restarts ``0, 1, ...`` of its stream in the box ``lo`` / ``hi`` (``box`` the growing
-    box's constants); if none converges it is settled unsolved (``gave_up[k]``).
+    ``probe`` = (after, attempts, box, lo, hi, wrap, mask, floor, alpha, full) of
+    :mod:`fofly.ik.probe` (``after`` 0: none): once a target's first ``after`` attempts have
+    all failed (and it may start more), it runs up to ``attempts`` position-only attempts
+    (``mask``) from lattice restarts ``0, 1, ...`` of its stream over the whole box ``lo`` /
+    ``hi`` (:func:`lattice_point` with every joint ``full``); if none converges it is
+    settled unsolved (``gave_up[k]``).
 
     ``targets`` (K, 3, 4) top rows; ``keys`` (K, 2) / ``index`` (K,) the sampling streams;
     ``fixed`` (K, F, n) the fixed first attempts; ``box`` = (START_WIDTH, START_GROWTH) of
@@ -651,11 +652,13 @@ def _probe_args(robot: Any, circular: Any, mask: Any, attempts: int) -> tuple[An
     if hit is None:
         pm = None if mask is None else probe_mask(mask)
         lo, hi = (np.array(b, np.float64, order="C") for b in start_box(robot, circular, 1))
+        n = robot.dof
         hit = (
             PROBE_AFTER if pm is not None and attempts > 0 else 0, attempts,
-            (PROBE_WIDTH, float(START_GROWTH)), lo, hi,
+            (START_WIDTH, float(START_GROWTH)), lo, hi,
             np.array(full_turn_joints(robot), np.bool_, order="C"),
             _mask_args(probe_mask(None)), PROBE_TOL_FLOOR / position_weight(robot),
+            np.array(lattice_steps(n), np.float64, order="C"), np.ones(n, np.bool_),
         )  # fmt: skip
         if len(per) >= 64:
             per.clear()

@@ -48,7 +48,7 @@ class Job:
     cap: np.ndarray | None = None  # (K,) attempts allowed per target (<= attempts), or None
     spent: float = 0.0  # seconds each target has spent before the engine starts
     probe: int = 0  # the position probe's attempts (0: none; fofly.ik.probe)
-    start_width: float | None = None  # the first restart's share of the box (None: the default)
+    lattice: bool = False  # restarts from the lattice over the whole box (the probe's attempts)
     wrap: bool = False  # full-turn joints wrap with one solution too (the probe's attempts)
 
     def caps(self) -> np.ndarray:

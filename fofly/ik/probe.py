@@ -3,23 +3,25 @@ is given up early instead of spending its whole restart budget.
 
 After a target's first :data:`PROBE_AFTER` attempts have all failed, it runs up to
 :data:`PROBE_ATTEMPTS` position-only attempts (mask ``"position"``: 3 constraints on 6-7
-joints, a much easier problem than the whole pose) from restarts drawn over all of its
-limits (:data:`PROBE_WIDTH`; restart ``p`` of the target's own stream,
-:func:`fofly.ik.sampling.start_points`), its full-turn joints wrapping across their ends
-(:func:`fofly.ik.selection.full_turn_joints`).  The first that meets ``pos_tol`` (at least
-:data:`PROBE_TOL_FLOOR` of the arm's size: :func:`probe_tol`) ends the probe and the target
-goes on exactly as without it; if none does, the position is taken to be out of the
+joints, a much easier problem than the whole pose) from lattice restarts over all of its
+limits (restart ``p`` of the target's own stream, :func:`fofly.ik.sampling.lattice_points`
+with every joint drawn over its whole range), its full-turn joints wrapping across their
+ends (:func:`fofly.ik.selection.full_turn_joints`).  The first that meets ``pos_tol`` (at
+least :data:`PROBE_TOL_FLOOR` of the arm's size: :func:`probe_tol`) ends the probe and the
+target goes on exactly as without it; if none does, the position is taken to be out of the
 workspace (inside the arm's body, or beyond what the joint ranges reach) and the target is
 reported unsolved with its best attempt.  A target whose orientation alone is out of reach
 passes the probe and keeps its budget (``timeout=`` caps it).
 
-Measured on 1,000 near-limit and 1,000 uniform reachable targets per arm (the probe's own
-attempt sequences): a reachable position needed at most 3 such attempts on the KUKA iiwa 14,
-4 on the Panda, 6 on the UR5-like arms and 13 on YuMi (20 without the wrapping), and one
-YuMi target of another 2,000 near-limit ones more than 16; positions of the reach ball
-that 3,000 position-only restarts do not reach fail all of them.
-``solve(..., position_probe=False)`` turns the probe off, ``position_probe=P`` sets its
-attempts (fewer: cheaper unreachable targets, at the risk of giving up a reachable one).
+Measured on 6,000 near-limit (every joint within 5 % of a limit) and 3,000 uniform
+reachable targets per arm (Panda, KUKA iiwa 14, YuMi, UR5-like arms with ±2π and ±π
+joints): with 20 probe attempts no target is given up, nor with 14; with 10, 3 YuMi
+targets are (with independent random restarts instead of the lattice: 2 with 14, 9 with
+10).  Of 18,000 such YuMi targets the 6,241 that ran the probe needed at most 15 of its
+attempts (20 with random restarts); the KUKA, Panda and UR5-like arms need far fewer.
+Positions of the reach ball that 3,000 position-only restarts do not reach fail all of
+them.  ``solve(..., position_probe=False)`` turns the probe off, ``position_probe=P`` sets
+its attempts (fewer: cheaper unreachable targets, at the risk of giving up a reachable one).
 """
 
 from __future__ import annotations
@@ -40,7 +42,6 @@ __all__ = [
     "PROBE_AFTER",
     "PROBE_ATTEMPTS",
     "PROBE_TOL_FLOOR",
-    "PROBE_WIDTH",
     "probe_mask",
     "probe_tol",
     "run_probed",
@@ -49,11 +50,8 @@ __all__ = [
 #: Full-pose attempts that must all fail before the probe runs (2 cost more and saved no
 #: reachable target).
 PROBE_AFTER = 1
-#: Position-only attempts of the probe (a reachable position needed up to 13, and one of
-#: another draw more than 16: above).
+#: Position-only attempts of the probe (a reachable YuMi position needed up to 15: above).
 PROBE_ATTEMPTS = 20
-#: The probe's restarts are drawn over this share of every joint's range from the first one.
-PROBE_WIDTH = 1.0
 #: The probe's position tolerance is at least this times the arm's length scale (``1 / w``,
 #: :func:`fofly.ik.lm.position_weight`): a ``pos_tol`` below what float64 resolves (1e-300)
 #: does not make a reachable position look out of the workspace.
@@ -99,8 +97,8 @@ def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
     """``run(job)`` with the probe's decisions taken as the numba kernel takes them, for an
     engine that runs a target's attempts side by side (the array engine): every target runs
     its first :data:`PROBE_AFTER` attempts; those with no solution then and more attempts
-    allowed run the probe (a position-only job of ``job.probe`` restarts over
-    :data:`PROBE_WIDTH` of the box); those that pass, and those whose search is not over,
+    allowed run the probe (a position-only job of ``job.probe`` lattice
+    restarts over the whole box); those that pass, and those whose search is not over,
     run again from their first attempt (the same attempts: the same answer as a run that
     went on), the others keep what they have.  The counters add up the three runs, and
     the run again starts with each target's share of the first two counted against its
@@ -126,7 +124,7 @@ def run_probed(job: Job, run: Callable[[Job], Outcome]) -> Outcome:
         n = job.robot.dof
         pj = _subset(
             job, u, fixed=np.zeros((u.size, 0, n)), restarts=job.probe, num_solutions=1,
-            mask=pm, cap=None, timeout=None, probe=0, start_width=PROBE_WIDTH, wrap=True,
+            mask=pm, cap=None, timeout=None, probe=0, lattice=True, wrap=True,
             pos_tol=probe_tol(job.robot, job.pos_tol),
         )  # fmt: skip
         t1 = time.perf_counter()
