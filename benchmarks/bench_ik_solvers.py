@@ -345,6 +345,29 @@ def unreachable_row(arm, T, hard, pos_tol, rounds, check_restarts):
           f"given up {lost} of {int(off.success.sum())} solved")  # fmt: skip
 
 
+#: The probe attempts of the margin row (the default first).
+PROBE_MARGIN = (20, 14, 10, 6)
+
+
+def probe_margin_row(arm, n, pos_tol):
+    """The reachable targets the position probe gives up with fewer attempts than its
+    default (:data:`PROBE_MARGIN`): ``n`` near-limit targets in each of two draws (seeds 0
+    and 7) and ``n`` uniform ones (seed 3), each given up when the search without the probe
+    solves it and the search with the probe does not."""
+    sets = [arm.pose(_hard_joints(arm, np.random.default_rng(s), n)) for s in (0, 7)]
+    sets.append(arm.pose(arm.random_joints(np.random.default_rng(3), n)))
+    solved, lost = 0, dict.fromkeys(PROBE_MARGIN, 0)
+    for T in sets:
+        off = fofly.ik.solve(arm, T, pos_tol=pos_tol, seed=1, position_probe=False)
+        solved += int(off.success.sum())
+        for P in PROBE_MARGIN:
+            on = fofly.ik.solve(arm, T, pos_tol=pos_tol, seed=1, position_probe=P)
+            lost[P] += int(np.sum(off.success & ~on.success))
+    print(f"probe margin: {solved} reachable solved without the probe; given up with "
+          f"{' / '.join(map(str, PROBE_MARGIN))} probe attempts: "
+          f"{' / '.join(str(lost[P]) for P in PROBE_MARGIN)}")  # fmt: skip
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="a short run (fewer targets)")
@@ -359,14 +382,17 @@ def main() -> None:
     n_lat, n_multi = (20, 20) if args.quick else (200, 200)
     n_seeds, global_options = 50, dict(pop_size=20, max_iter=30)
     check_restarts = 3000  # position-only restarts that must all fail on an unreachable target
+    n_probe = 300 if args.quick else 3000  # per set of the probe margin row
     if args.smoke:
         n_main, n_hard, n_lat, n_multi, n_seeds = SMOKE_SIZES
         args.pk_batch, args.rounds, global_options = SMOKE_PK_BATCH, 1, SMOKE_GLOBAL
         check_restarts = 50
+        n_probe = 3
     n_pk = args.pk_targets or n_main
     print(f"targets {n_main} + hard {n_hard} per arm (seed 0); pk on the first {n_pk} "
           f"in batches of {args.pk_batch}; "
           f"latency over {n_lat} single targets; num_solutions=8 on {n_multi}; "
+          f"probe margin on 3 x {n_probe}; "
           f"OPENBLAS_CORETYPE={os.environ.get('OPENBLAS_CORETYPE')!r}; "
           f"torch threads {torch.get_num_threads()}")  # fmt: skip
     print("tolerances: tight 1e-5 m / 1e-5 rad, loose 1e-3 m / 1e-2 rad; fofly seed 1, "
@@ -446,6 +472,7 @@ def main() -> None:
             print("  rtb latency skipped: roboticstoolbox-python is not installed")
         num_solutions_row(arm, T[:n_multi], tight[0], args.rounds, branches=False)
         unreachable_row(arm, T[:n_multi], sets["hard"], tight[0], args.rounds, check_restarts)
+        probe_margin_row(arm, n_probe, tight[0])
     print("\nUR5-like arms written for the benchmark (6 joints, metres):")
     for label, lim in (("±2pi", 2 * np.pi), ("±pi", np.pi)):
         arm = robots.from_urdf(_ur_like_urdf(lim), "tool0", name=f"ur-like {label}")
@@ -455,6 +482,7 @@ def main() -> None:
         num_solutions_row(arm, Tu, 1e-5, args.rounds, branches=True)
         Th = arm.pose(_hard_joints(arm, rng, n_hard))
         unreachable_row(arm, Tu, Th, 1e-5, args.rounds, check_restarts)
+        probe_margin_row(arm, n_probe, 1e-5)
     arm = robots.make("yumi-left")
     problem = fofly.make("YuMiIK")
     fs, ts = [], []

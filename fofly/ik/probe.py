@@ -17,11 +17,10 @@ Measured on 6,000 near-limit (every joint within 5 % of a limit) and 3,000 unifo
 reachable targets per arm (Panda, KUKA iiwa 14, YuMi, UR5-like arms with ±2π and ±π
 joints): with 20 probe attempts no target is given up, nor with 14; with 10, 3 YuMi
 targets are (with independent random restarts instead of the lattice: 2 with 14, 9 with
-10).  Of 18,000 such YuMi targets the 6,241 that ran the probe needed at most 15 of its
-attempts (20 with random restarts); the KUKA, Panda and UR5-like arms need far fewer.
-Positions of the reach ball that 3,000 position-only restarts do not reach fail all of
-them.  ``solve(..., position_probe=False)`` turns the probe off, ``position_probe=P`` sets
-its attempts (fewer: cheaper unreachable targets, at the risk of giving up a reachable one).
+10; ``benchmarks/bench_ik_solvers.py``' "probe margin" rows).  Positions of the reach
+ball that 3,000 position-only restarts do not reach fail all of them.
+``solve(..., position_probe=False)`` turns the probe off, ``position_probe=P`` sets its
+attempts (fewer: cheaper unreachable targets, at the risk of giving up a reachable one).
 """
 
 from __future__ import annotations
@@ -50,7 +49,7 @@ __all__ = [
 #: Full-pose attempts that must all fail before the probe runs (2 cost more and saved no
 #: reachable target).
 PROBE_AFTER = 1
-#: Position-only attempts of the probe (a reachable YuMi position needed up to 15: above).
+#: Position-only attempts of the probe (with 14 no reachable target was given up: above).
 PROBE_ATTEMPTS = 20
 #: The probe's position tolerance is at least this times the arm's length scale (``1 / w``,
 #: :func:`fofly.ik.lm.position_weight`): a ``pos_tol`` below what float64 resolves (1e-300)

@@ -67,6 +67,11 @@ HEADLINES: dict[str, list[tuple[str, int]]] = {
             r"x([\d.]+) / x([\d.]+) without; around the arm x([\d.]+) / x([\d.]+);",
             5,
         ),
+        (
+            r"^probe margin: (\d+) reachable solved without the probe; given up with "
+            r"20 / 14 / 10 / 6 probe attempts: \d+ / \d+ / \d+ / \d+$",
+            5,
+        ),
         (r"^eq\. 25 target: fitness <= 1\.5e-10 in (\d+)/\d+ seeds .* median ([\d.]+) ms", 1),
     ],
     "bench_lean_asks.py": [
