@@ -1,5 +1,5 @@
 """IK solvers side by side, one process, same targets: fofly.ik.solve, pytorch-kinematics
-``PseudoInverseIK`` and roboticstoolbox-python ``ik_LM`` (issue 11's fixed protocol).
+``PseudoInverseIK`` and roboticstoolbox-python ``ik_LM``, under one fixed protocol.
 
 Protocol (printed with its settings): for every arm in the ``fofly.robots`` registry, targets
 are the FK of joint vectors drawn uniformly within the limits (seeded; 10,000, ``--quick``
@@ -20,8 +20,8 @@ global stage ("hmfoa") on the hard set.
 pytorch-kinematics (10 retries x 50 iterations, its defaults otherwise) runs on the same
 targets (all of them by default, ``--pk-targets`` for fewer), in batches of ``--pk-batch``
 (1,000: its early stop ends a batch once every target in it has converged, so smaller batches
-favour it) with ``--torch-threads`` threads (default 1: on this shared 2-core machine two
-torch threads run pk ~20x slower than one; fofly and roboticstoolbox are single-threaded).
+favour it) with ``--torch-threads`` threads (default 1: on the shared 2-core development machine
+two torch threads run pk ~20x slower than one; fofly and roboticstoolbox are single-threaded).
 
     pip install -e '.[ik-bench]'    # roboticstoolbox-python (installs with numpy >= 2)
     python benchmarks/bench_ik_solvers.py [--quick] [--smoke]

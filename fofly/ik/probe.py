@@ -16,8 +16,7 @@ passes the probe and keeps its budget (``timeout=`` caps it).
 Measured on 6,000 near-limit (every joint within 5 % of a limit) and 3,000 uniform
 reachable targets per arm (Panda, KUKA iiwa 14, YuMi, UR5-like arms with ±2π and ±π
 joints): with 20 probe attempts no target is given up, nor with 14; with 10, 3 YuMi
-targets are (with independent random restarts instead of the lattice: 2 with 14, 9 with
-10; ``benchmarks/bench_ik_solvers.py``' "probe margin" rows).  Positions of the reach
+targets are (``benchmarks/bench_ik_solvers.py``' "probe margin" rows).  Positions of the reach
 ball that 3,000 position-only restarts do not reach fail all of them.
 ``solve(..., position_probe=False)`` turns the probe off, ``position_probe=P`` sets its
 attempts (fewer: cheaper unreachable targets, at the risk of giving up a reachable one).

@@ -81,9 +81,9 @@ def streams(seed: Any, num_targets: int) -> Streams:
 #: of every joint's range, so the first starts lie near the middle of the box (73 % of the
 #: attempts from its central 20 % converge on uniform YuMi targets, 42 % from anywhere in
 #: it) and from restart ``START_GROWTH`` on they cover the whole box (targets near a limit).
-#: Measured on 300 uniform targets per arm (compiled engine), against the earlier rule of 4
-#: starts from the central 20 % and then the whole box: the same cost for one solution, and
-#: 8 solutions for 20 % (yumi-left, kuka-iiwa14) to 1 % (franka-panda) fewer FK evaluations.
+#: Measured on 300 uniform targets per arm (compiled engine), against 4 starts from the
+#: central 20 % and then the whole box: the same cost for one solution, and 8 solutions for
+#: 20 % (yumi-left, kuka-iiwa14) to 1 % (franka-panda) fewer FK evaluations.
 START_WIDTH = 0.2
 START_GROWTH = 16
 
