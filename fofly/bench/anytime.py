@@ -35,6 +35,7 @@ __all__ = [
     "curve_evaluations",
     "ecdf",
     "ert",
+    "erts",
     "first_hits",
     "hitting_evaluations",
     "log_targets",
@@ -132,10 +133,22 @@ class ERT:
 
 def ert(runs: Sequence[Any], target: float) -> ERT:
     """The expected running time (evaluations) of ``runs`` to reach precision ``target``."""
+    return erts(runs, [target])[0]
+
+
+def erts(runs: Sequence[Any], targets: npt.ArrayLike) -> list[ERT]:
+    """:func:`ert` of ``runs`` for each of ``targets``, from one
+    :func:`hitting_evaluations` of them all."""
     if not runs:
         raise ValueError("ert needs at least one run")
-    hits = hitting_evaluations(runs, [target])[:, 0]
-    spent = np.where(np.isfinite(hits), hits, [float(r.nfev) for r in runs])
-    ok = int(np.isfinite(hits).sum())
-    total = float(spent.sum())
-    return ERT(float(target), total / ok if ok else float("inf"), ok, len(runs), total)
+    deltas = np.asarray(targets, dtype=np.float64).reshape(-1)
+    hits = hitting_evaluations(runs, deltas)
+    nfev = np.array([float(r.nfev) for r in runs])
+    out = []
+    for j, t in enumerate(deltas.tolist()):
+        col = hits[:, j]
+        spent = np.where(np.isfinite(col), col, nfev)
+        ok = int(np.isfinite(col).sum())
+        total = float(spent.sum())
+        out.append(ERT(float(t), total / ok if ok else float("inf"), ok, len(runs), total))
+    return out

@@ -46,7 +46,7 @@ from .._io import atomic_write
 from ..errors import ArgumentTypeError, ArgumentValueError, check_real
 from ..plotting import DEFAULT_FLOOR
 from . import escape
-from .anytime import DEFAULT_ERT_TARGETS, ert
+from .anytime import DEFAULT_ERT_TARGETS, erts
 from .compare import DEFAULT_ALPHA, Comparison, compare
 from .escape import csv_row, md
 from .grid import AlgorithmSpec, GridError, parse_spec
@@ -591,16 +591,16 @@ def ert_table(section: Section, targets: Sequence[float] = DEFAULT_ERT_TARGETS) 
         csv_header += [f"{a.label} ERT", f"{a.label} successes", f"{a.label} runs"]
     rows, csv_rows = [], []
     for e, by_algo in section.stats.items():
+        table = {a: erts(s.runs, targets) for a, s in by_algo.items() if a in algos}
         for i, t in enumerate(targets):
             cells = [md(section.label(e)) if i == 0 else "", f"{t:.0e}"]
             crow: list[Any] = [e.problem.meta.name, section.label(e), float(t)]
             for a in algos:
-                s = by_algo.get(a)
-                if s is None:
+                if a not in table:
                     cells.append("—")
                     crow += [None, None, None]
                     continue
-                r = ert(s.runs, t)
+                r = table[a][i]
                 value = "∞" if math.isinf(r.value) else fmt(r.value)
                 cells.append(f"{value} ({r.successes}/{r.runs})")
                 crow += [r.value, r.successes, r.runs]

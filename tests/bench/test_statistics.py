@@ -19,6 +19,7 @@ from fofly.bench.anytime import (
     curve_evaluations,
     ecdf,
     ert,
+    erts,
     hitting_evaluations,
     log_targets,
 )
@@ -240,6 +241,9 @@ def test_ecdf_and_ert_by_hand():
     assert (e.value, e.successes, e.runs, e.evaluations) == (60.0, 1, 2, 60.0)
     assert ert([a, b], 10.0).value == 15.0  # (20 + 10) / 2
     assert ert([a, b], 1e-4).value == math.inf
+    assert erts([a, b], targets) == [ert([a, b], x) for x in targets]  # one pass, the same
+    with pytest.raises(ValueError, match="at least one run"):
+        erts([], targets)
     t = log_targets()
     assert t.size == 51 and t[0] == 1e2 and t[-1] == pytest.approx(1e-8)
     assert t[5] == pytest.approx(10.0)  # 5 per decade
