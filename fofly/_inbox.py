@@ -1,17 +1,22 @@
 """One pass over a batch of candidates: are they all finite and inside the box?
 
 :func:`all_inside` is the check :meth:`fofly.envs.Problem.evaluate` runs on every numpy
-batch.  With numba installed (``pip install 'fofly[fast]'``) it is one compiled loop that
-stops at the first point out (about 1 µs for a 50-row ask, where the two numpy comparisons
-cost 4); without numba, or for input that is not a C-contiguous float64 array, it is the two
-numpy comparisons.  Both give the same answer: ``lower <= x <= upper`` for every entry, which
-NaN fails.  The kernel is compiled once per process on first use (one signature: a 2-D
-float64 array and two 1-D ones) and cached beside this module where numba can write.
+batch.  Once numba is loaded in the process (by a compiled algorithm, problem or the IK
+engine; ``pip install 'fofly[fast]'``) it is one compiled loop that stops at the first
+point out (about 1 µs for a 50-row ask, where the two numpy comparisons cost 4); before
+that, without numba, or for input that is not a C-contiguous float64 array, it is the two
+numpy comparisons.  The check never imports numba itself: the import (about a second)
+would cost more than the check saves in a process that has no other use for numba (a
+bench worker running a pure-numpy algorithm, a short script).  Both give the same answer:
+``lower <= x <= upper`` for every entry, which NaN fails.  The kernel is compiled once per
+process on first use (one signature: a 2-D float64 array and two 1-D ones) and cached
+beside this module where numba can write.
 """
 
 from __future__ import annotations
 
 import pickle
+import sys
 from typing import Any
 
 import numpy as np
@@ -38,15 +43,20 @@ def _build() -> Any:
     return njit_or_none(_inside_rows, nogil=True)
 
 
+def _numba_loaded() -> bool:
+    """Whether numba is imported in this process already (the check does not import it)."""
+    return "numba" in sys.modules
+
+
 def all_inside(X: np.ndarray, lower: np.ndarray, upper: np.ndarray) -> bool:
     """True when every entry of ``X`` (float64, ``(..., dim)``) is in ``[lower, upper]``.
 
     NaN and ``±inf`` (outside any finite box) give False.  ``lower`` and ``upper`` are
     C-contiguous float64 arrays of shape ``(dim,)``.
     """
-    if not _kernel:
+    if not _kernel and _numba_loaded():
         _kernel.append(_build())
-    kernel = _kernel[0]
+    kernel = _kernel[0] if _kernel else None
     if kernel is not None and X.flags.c_contiguous and X.dtype == np.float64 and X.size:
         Y = X.reshape(-1, lower.shape[0])
         try:

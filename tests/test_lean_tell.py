@@ -80,6 +80,7 @@ def test_a_buggy_algorithm_asking_outside_the_box_is_caught():
 
 @pytest.mark.parametrize("shape", [(1, 3), (7, 3), (2, 5, 3), (0, 3)])
 def test_all_inside_agrees_with_numpy(shape):
+    pytest.importorskip("numba")  # loaded: the compiled loop runs (the check never imports it)
     rng = np.random.default_rng(0)
     lo, up = np.array([-1.0, 0.0, 2.0]), np.array([1.0, 0.5, 3.0])
     X = lo + rng.random(shape) * (up - lo)
@@ -95,3 +96,21 @@ def test_all_inside_agrees_with_numpy(shape):
             assert all_inside(np.asfortranarray(Y), lo, up) is False  # the numpy path
     edges = np.stack([lo, up])
     assert all_inside(edges, lo, up)  # the bounds themselves are inside
+
+
+def test_the_box_check_does_not_load_numba_itself(monkeypatch):
+    """Before numba is loaded the check is numpy's (no kernel is built); it gives the same
+    answers, and builds the kernel once numba is loaded."""
+    from fofly import _inbox
+
+    monkeypatch.setattr(_inbox, "_kernel", [])
+    monkeypatch.setattr(_inbox, "_numba_loaded", lambda: False)
+    lo, up = np.array([0.0, -1.0]), np.array([1.0, 1.0])
+    assert all_inside(np.array([[0.5, 0.0]]), lo, up)
+    assert not all_inside(np.array([[0.5, np.nan]]), lo, up)
+    assert not all_inside(np.array([[1.5, 0.0]]), lo, up)
+    assert _inbox._kernel == []  # nothing built, nothing cached
+    pytest.importorskip("numba")
+    monkeypatch.setattr(_inbox, "_numba_loaded", lambda: True)
+    assert not all_inside(np.array([[0.5, 2.0]]), lo, up)
+    assert len(_inbox._kernel) == 1 and _inbox._kernel[0] is not None
