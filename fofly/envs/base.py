@@ -216,7 +216,7 @@ class Problem(gym.Env):
     def _validate(self, X: Any) -> Any:
         if type(X) is np.ndarray and X.dtype == np.float64:  # what an algorithm asks
             self._check_shape(X)
-            if not all_inside(X, self._lower, self._upper):  # one compiled pass (numba)
+            if not all_inside(X, self._lower, self._upper):  # one pass (fofly._inbox)
                 self._raise_bad_value(X)
             return X
         if is_torch(X):
@@ -234,7 +234,7 @@ class Problem(gym.Env):
                 )
             X = X.astype(np.float64, copy=False)
             self._check_shape(X)
-            if not all_inside(X, self._lower, self._upper):  # one compiled pass (numba)
+            if not all_inside(X, self._lower, self._upper):  # one pass (fofly._inbox)
                 self._raise_bad_value(X)
             return X
         self._check_shape(X)
