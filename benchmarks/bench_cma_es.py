@@ -1,4 +1,4 @@
-"""cma-es against pycma's own ask/tell loop (issue 20: "cma-es <= 1.1x pycma"), one process.
+"""cma-es against pycma's own ask/tell loop (the aim: cma-es <= 1.1x pycma), one process.
 
 Side by side, interleaved rounds (the order turning each round), medians, one BLAS thread
 (as the bench's workers run), cost per evaluation:

@@ -1,4 +1,4 @@
-"""What fofly's checks cost in HMFOA's one-fly asks on the IK problem (issue 20.3).
+"""What fofly's checks cost in HMFOA's one-fly asks on the IK problem.
 
 HMFOA asks one fly per run per ask, so at the paper's shape (YuMiIK, 50 batched runs, pop 60)
 an iteration is 60 asks of 50 rows and what the base adds around the hooks is paid 60 times.
@@ -10,7 +10,7 @@ Measured side by side in one process, interleaved rounds, median per ask:
 * ``checks``    ``Problem._validate`` + ``Problem._record`` + the lean tell's checks of ``F``
   (``Algorithm._checked_fitness`` and the NaN test), each timed on its own on the arrays of
   a real ask; the figure to keep <= 5 % of ``step``;
-* ``fused``     the fused path (issue 20.2: HMFOA's compiled iteration calling the problem's
+* ``fused``     the fused path (HMFOA's compiled iteration calling the problem's
   compiled fitness), per fly-step;
 * ``limit``     the same number of points evaluated by the problem in batches of 3,000 rows:
   the cost per evaluation an optimiser cannot go below; ``step`` is quoted against it.

@@ -1,4 +1,4 @@
-"""scipy-de against scipy's own solver run directly (issue 20.4), one process.
+"""scipy-de against scipy's own solver run directly, one process.
 
 Side by side, interleaved rounds (the order turning each round), medians, cost per
 evaluation:
