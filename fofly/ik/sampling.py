@@ -90,15 +90,14 @@ START_GROWTH = 16
 
 def start_points(
     st: Streams, targets: np.ndarray, restarts: np.ndarray, lower: np.ndarray,
-    upper: np.ndarray, width0: float = START_WIDTH,
+    upper: np.ndarray,
 ) -> np.ndarray:  # fmt: skip
-    """``(M, n)`` start points: random restart ``restarts[m]`` of target ``targets[m]``
-    (``width0`` the share of the box of the first restart: :data:`START_WIDTH`, or 1 for
-    the whole box from the start, as the position probe draws, :mod:`fofly.ik.probe`)."""
+    """``(M, n)`` start points: random restart ``restarts[m]`` of target ``targets[m]``, in
+    the growing start box (:data:`START_WIDTH`, :data:`START_GROWTH`)."""
     lo, hi = np.asarray(lower, np.float64), np.asarray(upper, np.float64)
     u = st.uniform(targets, restarts, lo.shape[0])
     r = np.asarray(restarts, np.float64)
-    width = np.minimum(1.0, width0 + (1.0 - width0) * r / START_GROWTH)[:, None]
+    width = np.minimum(1.0, START_WIDTH + (1.0 - START_WIDTH) * r / START_GROWTH)[:, None]
     u = (1.0 - width) / 2.0 + width * u
     return lo + (hi - lo) * u
 
