@@ -145,6 +145,14 @@ class _Consts:
         self.lower = np.asarray(robot.lower, np.float64)
         self.upper = np.asarray(robot.upper, np.float64)
 
+    def out_of_reach(self, T: np.ndarray, reach: float) -> bool:
+        """Whether the first pose of ``T``'s position lies farther than ``reach`` from the
+        reach ball's centre (on Python floats: one target's short path)."""
+        x, y, z = T[0, :3, 3].tolist()
+        cx, cy, cz = self.centre
+        x, y, z = x - cx, y - cy, z - cz
+        return x * x + y * y + z * z > reach * reach
+
 
 _CONSTS: weakref.WeakKeyDictionary[Any, _Consts] = weakref.WeakKeyDictionary()
 
@@ -380,11 +388,7 @@ def _solve_one(
     st = _streams(seed, 1)
     attempts = restarts
     if mk.counts_position:
-        reach = c.reach + pos_tol + mk.position_slack
-        x, y, z = T[0, :3, 3].tolist()
-        cx, cy, cz = c.centre
-        x, y, z = x - cx, y - cy, z - cz
-        if x * x + y * y + z * z > reach * reach:
+        if c.out_of_reach(T, c.reach + pos_tol + mk.position_slack):
             attempts = OUT_OF_REACH_ATTEMPTS
     keys, index = st.keys, st.index
     if not (keys.flags.c_contiguous and keys.flags.writeable):  # a broadcast key
@@ -759,13 +763,11 @@ def solve(
     cap = None
     if mk.counts_position:  # a mask without the position: no target is too far
         reach = c.reach + pos_tol + mk.position_slack
-        cx, cy, cz = c.centre
         if K == 1:  # the same sums on Python floats
-            x, y, z = T[0, :3, 3].tolist()
-            x, y, z = x - cx, y - cy, z - cz
-            if x * x + y * y + z * z > reach * reach:
+            if c.out_of_reach(T, reach):
                 cap = np.array([OUT_OF_REACH_ATTEMPTS])
         else:
+            cx, cy, cz = c.centre
             dx, dy, dz = T[:, 0, 3] - cx, T[:, 1, 3] - cy, T[:, 2, 3] - cz
             far = dx * dx + dy * dy + dz * dz > reach * reach
             cap = np.where(far, OUT_OF_REACH_ATTEMPTS, A) if far.any() else None
