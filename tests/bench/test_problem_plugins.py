@@ -94,9 +94,11 @@ def dask_cluster(tmp_path: Path, env: dict[str, str]) -> Iterator[str]:
             client.wait_for_workers(1, timeout=90)
         yield address
     finally:
+        # the worker first, and gone before the scheduler is stopped: a worker whose
+        # scheduler closes while it handles its own SIGTERM can hang in its close (distributed
+        # 2026.11: a CancelledError in removing its plugins) until it is killed
         for proc in reversed(procs):
             proc.terminate()
-        for proc in reversed(procs):
             try:
                 proc.wait(timeout=30)
             except subprocess.TimeoutExpired:
