@@ -1,8 +1,10 @@
-"""The fast forward-kinematics kernel, compiled from a pytorch-kinematics serial chain.
+"""The fast forward-kinematics kernel, compiled from the chain model.
 
-pytorch-kinematics stays the source of the model: the kernel reads the chain's float64 static
-transforms (link offset @ joint origin of every frame) and joint axes, and is tested against
-``chain.forward_kinematics`` to 1e-12.  It computes the same product differently:
+The kernel is built from the same chain model (:class:`fofly.robots.chain.ChainSpec`) as the
+robot's float64 pytorch-kinematics chain, and holds the same numbers bit for bit (the joint
+origins, and the unit axes as :meth:`~fofly.robots.chain.JointSpec.unit_axis` computes them);
+its poses are tested against ``chain.forward_kinematics`` to 1e-12.  torch is imported only
+for torch input, so numpy work never loads it.  It computes the product differently:
 
 * the chain is ``M = C_0 J_1(q_1) C_1 J_2(q_2) ... J_n(q_n) C_n`` with constant ``C_i`` (the
   static transforms between movable joints, fixed joints folded in);
@@ -40,9 +42,10 @@ import functools
 from typing import Any
 
 import numpy as np
-import torch
 
+from .._arrays import is_torch
 from .._jit import call
+from .chain import ChainSpec, check_chain_length
 
 __all__ = ["CHUNK", "LAYOUTS", "ChainKernel", "compiled_kernels"]
 
@@ -87,35 +90,31 @@ def _motion_basis(kind: str, axis: np.ndarray) -> np.ndarray:
     return G
 
 
-def _frame_matrix(transform: Any) -> np.ndarray:
-    if transform is None:
-        return np.eye(4)
-    m = transform.get_matrix()
-    if m.dtype != torch.float64:
-        raise TypeError(f"chain transforms must be float64, got {m.dtype}")
-    return m.detach().cpu().numpy().reshape(-1, 4, 4)[0].astype(np.float64)
+def _torch() -> Any:
+    import torch
+
+    return torch
 
 
 class ChainKernel:
     """Pose of the end frame of a serial chain for a batch of joint vectors."""
 
-    def __init__(self, chain: Any) -> None:
-        frames = [chain.find_frame(n) for n in chain.get_frame_names(exclude_fixed=False)]
+    def __init__(self, spec: ChainSpec) -> None:
+        check_chain_length(len(spec.joints))
         consts, kinds, axes = [], [], []
         cur = np.eye(4)
-        for fr in frames:
-            cur = cur @ _frame_matrix(fr.link.offset) @ _frame_matrix(fr.joint.offset)
-            if fr.joint.joint_type != "fixed":
+        for j in spec.joints:
+            # the chain's frame: its link's offset (none: the identity) @ the joint's origin
+            cur = cur @ np.eye(4) @ j.origin()
+            if j.movable:
                 consts.append(cur)
-                kinds.append(fr.joint.joint_type)
-                axes.append(fr.joint.axis.detach().cpu().numpy().astype(np.float64))
+                kinds.append("prismatic" if j.type == "prismatic" else "revolute")
+                axes.append(j.unit_axis())
                 cur = np.eye(4)
         consts.append(cur)
         n = len(kinds)
         if n == 0:
             raise ValueError("the chain has no movable joint")
-        if n != len(chain.get_joint_parameter_names()):
-            raise ValueError("the chain's joints and its serial frames disagree")
         P = np.empty((n, 3, 4, 4))
         for i in range(n):
             left = consts[0] if i == 0 else np.eye(4)
@@ -150,13 +149,11 @@ class ChainKernel:
         """
         if isinstance(qT, np.ndarray):
             return self._chain_np(qT, frames)
-        xp = torch
+        xp = _torch()
         P, C0, _ = self._consts(xp, qT)
         u, v = xp.cos(qT), xp.sin(qT)
         if self._any_prismatic:
-            mask: Any = self._prismatic[:, None]
-            if xp is torch:
-                mask = torch.as_tensor(mask, device=qT.device)
+            mask = xp.as_tensor(self._prismatic[:, None], device=qT.device)
             u = xp.where(mask, qT, u)
             v = xp.where(mask, xp.zeros_like(v), v)
         K = P[0] + u[:, None, None, :] * P[1]  # (n, 3 rows, 4 cols, B)
@@ -213,7 +210,7 @@ class ChainKernel:
         ``(z_i, 0)`` for a prismatic one, ``z_i`` / ``o_i`` the joint's axis and origin in
         the root frame (from the joint's frame), ``p`` the end point.
         """
-        xp = np if isinstance(qT, np.ndarray) else torch
+        xp = np if isinstance(qT, np.ndarray) else _torch()
         _, _, k = self._consts(xp, qT)
         M, F = self.chain(qT, frames=True)
         z = F[:, 0] * k[:, 0] + F[:, 1] * k[:, 1]
@@ -225,8 +222,8 @@ class ChainKernel:
         ang = [zx, zy, zz]
         if self._any_prismatic:
             mask: Any = self._prismatic[:, None]
-            if xp is torch:
-                mask = torch.as_tensor(mask, device=qT.device)
+            if xp is not np:
+                mask = xp.as_tensor(mask, device=qT.device)
             zero = xp.zeros_like(zx)
             lin = [xp.where(mask, a, b) for a, b in zip(ang, lin, strict=True)]
             ang = [xp.where(mask, zero, a) for a in ang]
@@ -262,6 +259,7 @@ class ChainKernel:
 
     def _constants(self, device: Any) -> tuple[Any, ...]:
         """The elementwise bases, ``C_0`` and axes as tensors on ``device``."""
+        torch = _torch()
         key = torch.device(device)
         if key not in self._torch:
             self._torch[key] = tuple(
@@ -282,16 +280,16 @@ class ChainKernel:
         elif layout == "first":
             qn = flat.detach().numpy() if is_t else flat
             out = self._first_np(np.ascontiguousarray(qn))
-            out = torch.from_numpy(np.asarray(out)) if is_t else out
+            out = _torch().from_numpy(np.asarray(out)) if is_t else out
         elif layout == "last":
-            qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
+            qt = flat if is_t else _torch().from_numpy(np.array(flat, dtype=np.float64))
             out = self.chain(qt.T.contiguous())[0].permute(2, 1, 0)
             out = out if is_t else out.numpy()
         return out.reshape(*lead, 3, 4)
 
     def _prepare(self, q: Any, layout: str | None) -> tuple[tuple[int, ...], Any, bool, str]:
         """(leading shape, q as (B, dof), is torch, the layout to run), checked."""
-        is_t = isinstance(q, torch.Tensor)
+        is_t = is_torch(q)
         cpu = not is_t or q.device.type == "cpu"
         if layout is None:
             layout = "last" if not cpu else "first" if compiled_kernels() is None else "compiled"
@@ -313,7 +311,7 @@ class ChainKernel:
         ck = compiled_kernels()
         out = np.empty((flat.shape[0], rows, 4))
         call(ck.pose_rows, self._cargs[0], self._cprism, self._rows(flat, is_t), out)
-        return torch.from_numpy(out) if is_t else out
+        return _torch().from_numpy(out) if is_t else out
 
     def l1_kernel(self, target34: np.ndarray, weights34: np.ndarray) -> tuple[Any, tuple] | None:
         """``(kernel, args)`` of :meth:`fitness` for one target as a compiled kernel
@@ -347,12 +345,13 @@ class ChainKernel:
             F = np.empty(flat.shape[0])
             call(ck.l1_rows, self._cargs[0], self._cprism, self._rows(flat, is_t), T, W, F)
             F = F.reshape(lead)
-            return torch.from_numpy(F) if is_t else F
+            return _torch().from_numpy(F) if is_t else F
         if layout == "first":
             qn = flat.detach().numpy() if is_t else flat
             M = self._first_np(np.ascontiguousarray(qn)).reshape(*lead, 3, 4)
             D = np.abs(M - target34) * weights34
-            return torch.from_numpy(np.asarray(_sum12(D))) if is_t else _sum12(D)
+            return _torch().from_numpy(np.asarray(_sum12(D))) if is_t else _sum12(D)
+        torch = _torch()
         qt = flat if is_t else torch.from_numpy(np.array(flat, dtype=np.float64))
         M = self.chain(qt.T.contiguous())[0].permute(2, 1, 0).reshape(*lead, 3, 4)
         tt = torch.tensor(target34, dtype=torch.float64, device=qt.device)
@@ -372,7 +371,8 @@ class ChainKernel:
         if layout == "compiled":
             return self._compiled_pose(flat, is_t, rows=4).reshape(*lead, 4, 4)
         M = self.pose34(q)
-        if isinstance(M, torch.Tensor):
+        if is_torch(M):
+            torch = _torch()
             bottom = torch.zeros((*M.shape[:-2], 1, 4), dtype=M.dtype, device=M.device)
             bottom[..., 0, 3] = 1.0
             return torch.cat([M, bottom], -2)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any
 
 import numpy as np
@@ -144,6 +145,21 @@ class JointSpec:
         m[:3, :3] = rpy_matrix(*self.rpy)
         m[:3, 3] = self.xyz
         return m
+
+    def unit_axis(self) -> np.ndarray:
+        """The axis divided by its norm, float64 ``(3,)``: the unit axis of the chain's joint.
+
+        pytorch-kinematics divides a joint's axis by ``axis.norm()``; torch sums the squares
+        as a chain of fused multiply-adds (``fma(z, z, fma(y, y, x * x))``, one rounding per
+        term), and so does this (exactly, in rationals), so the compiled kernel's axes are
+        the chain's bit for bit without importing torch.  A unit axis is itself.
+        """
+        x, y, z = (float(a) for a in self.axis)
+        s = x * x
+        s = float(Fraction(y) * Fraction(y) + Fraction(s))
+        s = float(Fraction(z) * Fraction(z) + Fraction(s))
+        n = math.sqrt(s)
+        return np.array([x / n, y / n, z / n], dtype=np.float64)
 
     def origin_xyz_rpy(self) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """``(xyz, rpy)`` of the origin (from ``transform`` when given), for a URDF file."""

@@ -1,10 +1,11 @@
-"""The robot model: a float64 pytorch-kinematics serial chain with joint limits.
+"""The robot model: a serial chain with joint limits, its fast FK and its pytorch-kinematics chain.
 
 Build one from a URDF (:func:`from_urdf`: text or a file path, plus the end link) or from a
 standard DH table (:func:`from_dh`, eq. 1 of the paper).  Every road builds the chain model
 (:class:`fofly.robots.chain.ChainSpec`: the URDF reader :mod:`fofly.robots.urdf`, the tables of
-:mod:`fofly.robots.dh` and :mod:`fofly.robots.mdh`), and the robot builds its float64
-pytorch-kinematics chain from the model (:mod:`fofly.robots.pk`); :meth:`Robot.to_urdf` writes
+:mod:`fofly.robots.dh` and :mod:`fofly.robots.mdh`); the robot builds its compiled kernel and,
+on first use of :attr:`Robot.chain`, its float64 pytorch-kinematics chain from the model
+(:mod:`fofly.robots.pk`; torch is imported then, not before); :meth:`Robot.to_urdf` writes
 the model as URDF text for viewing elsewhere.  :meth:`Robot.with_tool` and
 :meth:`Robot.with_base` add a tool frame after the end link and a base frame before the root.
 
@@ -14,6 +15,7 @@ against ``Robot.chain.forward_kinematics`` (pytorch-kinematics, the reference) t
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 from typing import Any
@@ -56,19 +58,24 @@ class Robot:
         self.length_unit = length_unit
         self._spec = spec
         self.name = name or spec.robot
-        #: the float64 pytorch-kinematics ``SerialChain`` (the reference model)
-        self.chain = build_chain(spec)
         movable = spec.movable
         self.joint_names: tuple[str, ...] = tuple(j.name for j in movable)
-        if list(self.joint_names) != list(self.chain.get_joint_parameter_names()):
-            raise RuntimeError("pytorch-kinematics reordered the joints")  # never expected
         cont = np.array([j.type == "continuous" for j in movable], dtype=bool)
         lower = np.array([-math.pi if c else j.lower for j, c in zip(movable, cont, strict=True)])
         upper = np.array([math.pi if c else j.upper for j, c in zip(movable, cont, strict=True)])
         lower.flags.writeable = upper.flags.writeable = cont.flags.writeable = False
         self.lower, self.upper = lower, upper
         self._continuous = cont
-        self._kernel = ChainKernel(self.chain)
+        self._kernel = ChainKernel(spec)
+
+    @functools.cached_property
+    def chain(self) -> Any:
+        """The float64 pytorch-kinematics ``SerialChain`` of the model (the reference FK),
+        built on first use: torch and pytorch-kinematics are imported then, not before."""
+        chain = build_chain(self._spec)
+        if list(self.joint_names) != list(chain.get_joint_parameter_names()):
+            raise RuntimeError("pytorch-kinematics reordered the joints")  # never expected
+        return chain
 
     # -- description -----------------------------------------------------------------------
     @property

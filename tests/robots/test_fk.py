@@ -125,3 +125,55 @@ def test_hmfoa_batched_runs_equal_the_same_seeds_alone():
         alone = fofly.minimize(problem, "hmfoa", runs=1, pop_size=10, max_iter=15, seed=[s])
         np.testing.assert_array_equal(np.ravel(alone.fun), np.ravel(batched.fun)[r : r + 1])
         np.testing.assert_array_equal(np.ravel(alone.x), np.ravel(batched.x[r]))
+
+
+def _constants_read_from(chain) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """The kernel's constants as read off a pytorch-kinematics chain (every frame's link
+    offset @ joint origin, folded between movable joints, and their unit axes)."""
+    consts, axes, cur = [], [], np.eye(4)
+    for name in chain.get_frame_names(exclude_fixed=False):
+        fr = chain.find_frame(name)
+        offsets = [np.eye(4) if t is None else t.get_matrix()[0].numpy() for t in (
+            fr.link.offset, fr.joint.offset)]  # fmt: skip
+        cur = cur @ offsets[0] @ offsets[1]
+        if fr.joint.joint_type != "fixed":
+            consts.append(cur)
+            axes.append(fr.joint.axis.numpy())
+            cur = np.eye(4)
+    consts.append(cur)
+    return consts, axes
+
+
+@pytest.mark.parametrize(
+    "urdf", [None, "PRISMATIC_URDF", "SLIDER_URDF", "CONTINUOUS_URDF", "TWO_PI_URDF"]
+)
+def test_the_kernel_built_from_the_model_holds_the_chains_numbers_bit_for_bit(urdf):
+    from helpers import arms as helper_arms
+
+    from fofly.robots._fk import _motion_basis
+
+    if urdf is None:
+        arms = [robots.make(name) for name in sorted(robots.available())]
+    else:
+        text = getattr(helper_arms, urdf)
+        arms = [robots.from_urdf(text)]  # the single leaf
+    for arm in arms:
+        consts, axes = _constants_read_from(arm.chain)
+        f = arm.factors
+        np.testing.assert_array_equal(f.base, consts[0][:3])
+        np.testing.assert_array_equal(f.axes, np.array(axes))
+        for i, k in enumerate(axes):
+            left = consts[0] if i == 0 else np.eye(4)
+            G = _motion_basis("prismatic" if f.prismatic[i] else "revolute", k)
+            np.testing.assert_array_equal(f.bases[i], (left @ G @ consts[i + 1])[:, :3])
+
+
+def test_unit_axes_divide_by_torch_s_norm():
+    from fofly.robots.chain import JointSpec
+
+    rng = np.random.default_rng(6)
+    for _ in range(500):
+        v = rng.standard_normal(3) * 10.0 ** rng.uniform(-3, 3)
+        mine = JointSpec("j", "revolute", "a", "b", axis=tuple(v)).unit_axis()
+        t = torch.tensor(v, dtype=torch.float64)
+        np.testing.assert_array_max_ulp(mine, (t / t.norm()).numpy(), maxulp=1)

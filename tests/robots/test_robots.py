@@ -299,3 +299,27 @@ def test_fk_checks_the_joint_axis():
         arm.fk(np.zeros(6))
     with pytest.raises(TypeError, match="rng must be a numpy Generator"):
         arm.random_joints(0)
+
+
+def test_numpy_work_and_the_compiled_and_numpy_ik_engines_never_import_torch():
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "import numpy as np\n"
+        "import fofly.ik, fofly.robots as robots\n"
+        "arm = robots.make('franka-panda')\n"
+        "q = np.full(7, 0.3)\n"
+        "arm.jacobian(q); arm.pose_error(q, arm.fk(q))\n"
+        "for engine in ('numba', 'array'):\n"
+        "    assert fofly.ik.solve(arm, arm.fk(q), engine=engine, seed=0).success.all()\n"
+        "print('torch' in sys.modules)\n"
+        "arm.chain\n"
+        "print('torch' in sys.modules)\n"
+    )
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1"}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=env)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert out.stdout.split() == ["False", "True"]  # the chain brings torch, on first use
