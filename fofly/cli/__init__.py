@@ -3,7 +3,7 @@
 * ``fofly list``: the registered problems, algorithms and robots;
 * ``fofly bench``: run a grid of algorithms x problems x seeds into a results file;
 * ``fofly report``: tables (Markdown + CSV) and convergence figures from results files;
-* ``fofly demo``: the paper's headline IK experiment, HMFOA vs scipy's DE, in a minute;
+* ``fofly demo``: the paper's headline IK experiment, HMFOA vs scipy's DE, in seconds;
 * ``fofly ik``: joint vectors for target poses (:func:`fofly.ik.solve`), as a table, a file or
   a drawing of the arm.
 

@@ -23,7 +23,7 @@ def _cmd_demo(args: argparse.Namespace) -> int:
 def add_parser(sub) -> None:
     p = sub.add_parser(
         "demo",
-        help="the paper's headline IK experiment: HMFOA vs scipy-de on YuMi (about a minute)",
+        help="the paper's headline IK experiment: HMFOA vs scipy-de on YuMi (seconds)",
         description=(
             "HMFOA and scipy's DE on the YuMi left arm's IK at the paper's target (eq. 25), "
             "population 100, 1000 iterations, a few seeds: Tables 4-6 beside the paper's."

@@ -62,7 +62,7 @@ def solver_line(seed: int = 0) -> str:
     return (
         f"The same target with fofly.ik.solve (Levenberg-Marquardt, {engine} engine) and the "
         f"eq. 24 polish: fitness {fmt(f)} in {dt * 1e3:.0f} ms (the first call took {warm:.1f} s"
-        f"{': numba compiles the engine once and caches it' if engine == 'numba' else ''})."
+        f"{': numba compiled the engine and cached it' if engine == 'numba' and warm > 1 else ''})."
     )
 
 
