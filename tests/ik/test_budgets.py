@@ -228,7 +228,8 @@ def test_100000_targets_with_a_time_limit_run_in_bounded_time_and_memory():
 @pytest.mark.slow
 def test_ctrl_c_stops_a_long_solve_within_a_second_in_both_engines():
     code = """
-    import os, signal, time, numpy as np, fofly.ik, fofly.robots as robots
+    import faulthandler, os, signal, time, numpy as np, fofly.ik, fofly.robots as robots
+    faulthandler.register(signal.SIGUSR1, all_threads=True)  # the test's dump on a timeout
     arm = robots.make("yumi-left")
     T = np.stack([arm.pose(np.full(7, 0.2))] * 2000)
     for engine in ("numba", "array"):
@@ -251,8 +252,10 @@ def test_ctrl_c_stops_a_long_solve_within_a_second_in_both_engines():
         try:
             return lines.get(timeout=120)
         except queue.Empty:
+            proc.send_signal(signal.SIGUSR1)  # where it is stuck, on its stderr
+            time.sleep(2.0)
             proc.kill()
-            pytest.fail(f"no line from the child in 120 s; stderr: {proc.stderr.read()[-2000:]}")
+            pytest.fail(f"no line from the child in 120 s; stderr: {proc.stderr.read()[-4000:]}")
 
     try:
         for engine in ("numba", "array"):
