@@ -234,7 +234,8 @@ def test_ctrl_c_stops_a_long_solve_within_a_second_in_both_engines():
     T = np.stack([arm.pose(np.full(7, 0.2))] * 2000)
     for engine in ("numba", "array"):
         fofly.ik.solve(arm, arm.pose(np.zeros(7)), engine=engine, pos_tol=1e-2)
-        print("go", flush=True)
+        ahead = fofly.ik.compiled.monotonic() - time.monotonic()  # the kernel's clock
+        print("go", ahead, flush=True)
         try:
             fofly.ik.solve(
                 arm, T, engine=engine, restarts=100_000, pos_tol=1e-300, rot_tol=1e-300
@@ -259,7 +260,8 @@ def test_ctrl_c_stops_a_long_solve_within_a_second_in_both_engines():
 
     try:
         for engine in ("numba", "array"):
-            assert line().strip() == "go"
+            go = line().split()
+            assert go[0] == "go" and abs(float(go[1])) < 0.1, go  # the kernel reads the clock
             time.sleep(0.5)  # well inside the solve (it would take minutes)
             sent = time.time()
             proc.send_signal(signal.SIGINT)
