@@ -230,6 +230,9 @@ def test_ctrl_c_stops_a_long_solve_within_a_second_in_both_engines():
     code = """
     import faulthandler, os, signal, time, numpy as np, fofly.ik, fofly.robots as robots
     faulthandler.register(signal.SIGUSR1, all_threads=True)  # the test's dump on a timeout
+    # Ctrl-C as at a terminal: a shell's background job (`cmd &`, nohup) starts with SIGINT
+    # ignored, and so does every process it starts, this one included
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     arm = robots.make("yumi-left")
     T = np.stack([arm.pose(np.full(7, 0.2))] * 2000)
     for engine in ("numba", "array"):
