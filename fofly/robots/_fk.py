@@ -104,7 +104,9 @@ class ChainKernel:
         consts, kinds, axes = [], [], []
         cur = np.eye(4)
         for j in spec.joints:
-            # the chain's frame: its link's offset (none: the identity) @ the joint's origin
+            # the chain's frame: its link's offset (none: the identity) @ the joint's origin;
+            # the identity is multiplied, not skipped, so the operations (signed zeros
+            # included) are those of reading the chain (tests/robots/test_fk.py)
             cur = cur @ np.eye(4) @ j.origin()
             if j.movable:
                 consts.append(cur)

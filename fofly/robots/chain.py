@@ -149,10 +149,12 @@ class JointSpec:
     def unit_axis(self) -> np.ndarray:
         """The axis divided by its norm, float64 ``(3,)``: the unit axis of the chain's joint.
 
-        pytorch-kinematics divides a joint's axis by ``axis.norm()``; torch sums the squares
+        pytorch-kinematics divides a joint's axis by ``axis.norm()``.  This sums the squares
         as a chain of fused multiply-adds (``fma(z, z, fma(y, y, x * x))``, one rounding per
-        term), and so does this (exactly, in rationals), so the compiled kernel's axes are
-        the chain's bit for bit without importing torch.  A unit axis is itself.
+        term, exactly in rationals), the order in which torch's CPU norm gave the same bits
+        on every axis tested (x86-64 with FMA), so the compiled kernel's axes are the
+        chain's without importing torch; elsewhere they are within 1 ulp of them (tested).
+        A unit axis is itself.
         """
         x, y, z = (float(a) for a in self.axis)
         s = x * x
